@@ -1,0 +1,37 @@
+//! The critic contract: a state-value function `V_w(s)` trained first-order.
+
+use crate::error::Result;
+use crate::seed::ZRng;
+
+/// What one [`Critic::fit`] call reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FitReport {
+    /// Mean of ½(V − Ĝ)² over the minibatches of the last epoch.
+    pub loss: f64,
+    /// Number of gradient steps taken.
+    pub steps: usize,
+}
+
+/// A value function over (normalized) observations, fitted by regression to targets.
+///
+/// Observations come as a row-major batch: `obs.len() == rows * obs_dim()`.
+pub trait Critic: Send + Sync {
+    /// Observation length.
+    fn obs_dim(&self) -> usize;
+
+    /// Writes `V_w(s)` for each row of `obs` into `out` (length `rows`).
+    ///
+    /// `&mut self` lets the critic reuse its own scratch buffers; the weights do not change.
+    ///
+    /// # Errors
+    /// A length mismatch, or a non-finite value (reported as
+    /// [`Error::NonFinite`](crate::Error::NonFinite) with `what = "critic value"`).
+    fn values(&mut self, obs: &[f64], out: &mut [f64]) -> Result<()>;
+
+    /// Fits the critic to `targets` (one per row of `obs`) by minimizing ½(V − Ĝ)², with
+    /// minibatches shuffled by `rng`.
+    ///
+    /// # Errors
+    /// A length mismatch, non-finite targets, or a non-finite loss or weight after an update.
+    fn fit(&mut self, obs: &[f64], targets: &[f64], rng: &mut ZRng) -> Result<FitReport>;
+}

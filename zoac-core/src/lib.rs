@@ -1,0 +1,31 @@
+//! # zoac-core
+//!
+//! The contracts every controller and task implements, and the engine that trains them:
+//! Zeroth-Order Actor-Critic (ZOAC, Lei et al.) and the ES (Salimans et al. 2017) and ARS
+//! (Mania et al. 2018) baselines, in one framework.
+//!
+//! * [`Parameterized`] / [`Policy`]: anything with a flat parameter vector that maps
+//!   observations to actions. No gradient is needed: the actor is updated zeroth-order.
+//! * [`Env`] / [`EnvFactory`]: tasks with Gymnasium's `reset` / `step` contract.
+//! * [`Critic`]: a value function trained first-order; [`MlpCritic`] is the default.
+#![deny(missing_docs)]
+#![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+
+pub mod critic;
+pub mod env;
+pub mod error;
+pub mod policy;
+pub mod seed;
+
+pub use critic::{Critic, FitReport};
+pub use env::{BoxSpace, Env, EnvFactory, EnvSnapshot, Step};
+pub use error::{Error, Result};
+pub use policy::{Parameterized, Policy};
+
+/// The items a training script needs.
+pub mod prelude {
+    pub use crate::critic::Critic;
+    pub use crate::env::{Env, EnvFactory, Step};
+    pub use crate::error::{Error, Result};
+    pub use crate::policy::{Parameterized, Policy};
+}

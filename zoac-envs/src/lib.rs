@@ -1,0 +1,2 @@
+//! Tasks for zoac.
+#![deny(missing_docs)]

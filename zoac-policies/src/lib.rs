@@ -1,0 +1,2 @@
+//! Controllers for zoac.
+#![deny(missing_docs)]
