@@ -14,6 +14,7 @@
 pub mod critic;
 pub mod env;
 pub mod error;
+pub mod normalizer;
 pub mod policy;
 pub mod seed;
 

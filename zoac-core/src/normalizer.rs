@@ -1,0 +1,178 @@
+//! Observation normalization: running mean and standard deviation.
+//!
+//! Workers each accumulate a [`RunningStat`] over the raw observations they see during an
+//! iteration; after the iteration the engine merges them, in worker order, into the global
+//! statistic (Chan et al.'s parallel update), and freezes a new [`ObsNormalizer`] for the next
+//! iteration. Within an iteration the normalizer does not change.
+
+use crate::error::{Error, Result, check_len};
+use serde::{Deserialize, Serialize};
+
+/// Running count, mean and sum of squared deviations (Welford / Chan).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunningStat {
+    /// Number of samples.
+    pub count: u64,
+    /// Running mean.
+    pub mean: Vec<f64>,
+    /// Sum of squared deviations from the mean.
+    pub m2: Vec<f64>,
+}
+
+impl RunningStat {
+    /// An empty statistic over `dim` coordinates.
+    pub fn new(dim: usize) -> Self {
+        RunningStat { count: 0, mean: vec![0.0; dim], m2: vec![0.0; dim] }
+    }
+
+    /// Number of coordinates.
+    pub fn dim(&self) -> usize {
+        self.mean.len()
+    }
+
+    /// Adds one sample (length `dim`, checked by the caller once per rollout).
+    #[inline]
+    pub fn push(&mut self, x: &[f64]) {
+        self.count += 1;
+        let n = self.count as f64;
+        for ((m, s), &xi) in self.mean.iter_mut().zip(self.m2.iter_mut()).zip(x) {
+            let d = xi - *m;
+            *m += d / n;
+            *s += d * (xi - *m);
+        }
+    }
+
+    /// Merges `other` into `self` (Chan et al. 1979).
+    ///
+    /// # Errors
+    /// A dimension mismatch.
+    pub fn merge(&mut self, other: &RunningStat) -> Result<()> {
+        check_len("running statistic", self.dim(), other.dim())?;
+        if other.count == 0 {
+            return Ok(());
+        }
+        if self.count == 0 {
+            *self = other.clone();
+            return Ok(());
+        }
+        let na = self.count as f64;
+        let nb = other.count as f64;
+        let n = na + nb;
+        for i in 0..self.mean.len() {
+            let d = other.mean[i] - self.mean[i];
+            self.mean[i] += d * nb / n;
+            self.m2[i] += other.m2[i] + d * d * na * nb / n;
+        }
+        self.count += other.count;
+        Ok(())
+    }
+
+    /// Clears to empty, keeping the dimension.
+    pub fn clear(&mut self) {
+        self.count = 0;
+        self.mean.iter_mut().for_each(|x| *x = 0.0);
+        self.m2.iter_mut().for_each(|x| *x = 0.0);
+    }
+}
+
+/// A frozen affine normalizer `clip((x − mean) / std, −clip, clip)`, saved with every policy.
+///
+/// A disabled normalizer is the identity (no clipping either): ARS V1 and the
+/// "no observation normalization" ablation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObsNormalizer {
+    /// Whether normalization is applied at all.
+    pub enabled: bool,
+    /// Mean subtracted.
+    pub mean: Vec<f64>,
+    /// Standard deviation divided by (entries below `1e-8` are replaced by 1).
+    pub std: Vec<f64>,
+    /// Normalized values are clipped to `[-clip, clip]`.
+    pub clip: f64,
+}
+
+impl ObsNormalizer {
+    /// The identity normalizer of `dim` coordinates (mean 0, std 1), enabled or not.
+    pub fn identity(dim: usize, enabled: bool, clip: f64) -> Self {
+        ObsNormalizer { enabled, mean: vec![0.0; dim], std: vec![1.0; dim], clip }
+    }
+
+    /// Freezes the statistic into a normalizer. With no samples it is the identity.
+    pub fn from_stat(stat: &RunningStat, enabled: bool, clip: f64) -> Self {
+        let mut n = ObsNormalizer::identity(stat.dim(), enabled, clip);
+        if stat.count > 0 {
+            n.mean.copy_from_slice(&stat.mean);
+            let c = stat.count as f64;
+            for (s, m2) in n.std.iter_mut().zip(&stat.m2) {
+                let sd = (m2 / c).max(0.0).sqrt();
+                *s = if sd.is_finite() && sd >= 1e-8 { sd } else { 1.0 };
+            }
+        }
+        n
+    }
+
+    /// Number of coordinates.
+    pub fn dim(&self) -> usize {
+        self.mean.len()
+    }
+
+    /// Normalizes `raw` into `out`.
+    ///
+    /// # Errors
+    /// A length mismatch.
+    #[inline]
+    pub fn normalize(&self, raw: &[f64], out: &mut [f64]) -> Result<()> {
+        check_len("observation", self.dim(), raw.len())?;
+        check_len("normalized observation", self.dim(), out.len())?;
+        if !self.enabled {
+            out.copy_from_slice(raw);
+            return Ok(());
+        }
+        for (((o, &x), &m), &s) in out.iter_mut().zip(raw).zip(&self.mean).zip(&self.std) {
+            *o = ((x - m) / s).clamp(-self.clip, self.clip);
+        }
+        Ok(())
+    }
+
+    /// Checks the fields (used when loading a saved policy).
+    ///
+    /// # Errors
+    /// Mismatched lengths, a non-positive or non-finite std or clip, a non-finite mean.
+    pub fn validate(&self) -> Result<()> {
+        check_len("normalizer std", self.mean.len(), self.std.len())?;
+        crate::error::check_finite("normalizer mean", &self.mean)?;
+        if let Some(s) = self.std.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+            return Err(Error::invalid("normalizer.std", s, "must be finite and > 0"));
+        }
+        if !(self.clip > 0.0) {
+            return Err(Error::invalid("normalizer.clip", self.clip, "must be > 0"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merge_equals_sequential() {
+        let xs: Vec<[f64; 2]> = (0..50).map(|i| [i as f64 * 0.3 - 2.0, (i * i) as f64 % 7.0]).collect();
+        let mut all = RunningStat::new(2);
+        xs.iter().for_each(|x| all.push(x));
+        let mut a = RunningStat::new(2);
+        let mut b = RunningStat::new(2);
+        xs[..17].iter().for_each(|x| a.push(x));
+        xs[17..].iter().for_each(|x| b.push(x));
+        a.merge(&b).unwrap();
+        assert_eq!(a.count, 50);
+        for i in 0..2 {
+            assert!((a.mean[i] - all.mean[i]).abs() < 1e-12);
+            assert!((a.m2[i] - all.m2[i]).abs() < 1e-9);
+        }
+        let n = ObsNormalizer::from_stat(&a, true, 10.0);
+        let mut out = [0.0; 2];
+        n.normalize(&[1e9, -1e9], &mut out).unwrap();
+        assert_eq!(out, [10.0, -10.0]);
+    }
+}
