@@ -14,6 +14,8 @@
 pub mod critic;
 pub mod env;
 pub mod error;
+pub mod gae;
+pub mod noise;
 pub mod normalizer;
 pub mod policy;
 pub mod seed;

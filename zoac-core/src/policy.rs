@@ -62,6 +62,20 @@ pub trait Policy: Parameterized + Send + Sync {
     /// Clears per-episode state. The default does nothing (stateless controllers).
     fn reset(&mut self) {}
 
+    /// The per-episode internal state (integrators, filters), so a checkpoint taken in the
+    /// middle of an episode continues exactly. Stateless controllers keep the default (empty).
+    fn episode_state(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
+    /// Restores a state from [`Policy::episode_state`].
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`](crate::Error::LengthMismatch) when the state does not fit.
+    fn set_episode_state(&mut self, state: &[f64]) -> Result<()> {
+        crate::error::check_len("policy episode state", 0, state.len())
+    }
+
     /// Clones into a box (object-safe `Clone`).
     fn clone_box(&self) -> Box<dyn Policy>;
 }
@@ -90,6 +104,12 @@ impl Policy for Box<dyn Policy> {
     }
     fn reset(&mut self) {
         (**self).reset()
+    }
+    fn episode_state(&self) -> Vec<f64> {
+        (**self).episode_state()
+    }
+    fn set_episode_state(&mut self, state: &[f64]) -> Result<()> {
+        (**self).set_episode_state(state)
     }
     fn clone_box(&self) -> Box<dyn Policy> {
         (**self).clone_box()
