@@ -11,24 +11,36 @@
 #![deny(missing_docs)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
+pub mod config;
 pub mod critic;
 pub mod env;
 pub mod error;
 pub mod gae;
+pub mod mlp_critic;
 pub mod noise;
 pub mod normalizer;
+pub mod optim;
 pub mod policy;
+pub mod rollout;
 pub mod seed;
+pub mod trainer;
 
+pub use config::{Algorithm, ArsConfig, EsConfig, ObsNormConfig, Shaping, TrainConfig, ZoacConfig};
 pub use critic::{Critic, FitReport};
 pub use env::{BoxSpace, Env, EnvFactory, EnvSnapshot, Step};
 pub use error::{Error, Result};
+pub use mlp_critic::{MlpCritic, MlpCriticConfig};
+pub use normalizer::ObsNormalizer;
+pub use optim::{Adam, AdamConfig};
 pub use policy::{Parameterized, Policy};
+pub use trainer::{Checkpoint, Control, IterReport, Observer, RunLimits, StopReason, Trainer};
 
 /// The items a training script needs.
 pub mod prelude {
+    pub use crate::config::{Algorithm, ArsConfig, EsConfig, Shaping, TrainConfig, ZoacConfig};
     pub use crate::critic::Critic;
     pub use crate::env::{Env, EnvFactory, Step};
     pub use crate::error::{Error, Result};
     pub use crate::policy::{Parameterized, Policy};
+    pub use crate::trainer::{Checkpoint, IterReport, RunLimits, Trainer};
 }

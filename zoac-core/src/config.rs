@@ -1,0 +1,444 @@
+//! Algorithm settings: ZOAC, ES and ARS, validated once where they enter.
+//!
+//! Every config is data (`Clone, Debug, PartialEq, Serialize, Deserialize`) and refuses unknown
+//! keys. [`TrainConfig::validate`] is the one place where settings are checked; the engine
+//! trusts them afterwards.
+
+use crate::error::{Error, Result};
+use crate::mlp_critic::MlpCriticConfig;
+use crate::optim::AdamConfig;
+use serde::{Deserialize, Serialize};
+
+/// How segment advantages (ZOAC) or episode returns (ES) are shaped before the update.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Shaping {
+    /// `(x − mean) / std` over the iteration's segments (the paper's advantage normalization).
+    ZScore,
+    /// Centered ranks in `[-0.5, 0.5]` (Salimans et al. 2017).
+    CenteredRank,
+    /// Raw values.
+    None,
+}
+
+/// Observation normalization settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObsNormConfig {
+    /// Normalize observations with running mean and std.
+    pub enabled: bool,
+    /// Clip normalized values to `[-clip, clip]`.
+    pub clip: f64,
+}
+
+impl Default for ObsNormConfig {
+    fn default() -> Self {
+        ObsNormConfig {
+            enabled: true,
+            clip: 10.0,
+        }
+    }
+}
+
+/// Zeroth-Order Actor-Critic (Algorithm 1 of the paper).
+///
+/// | name | default | purpose | range |
+/// |---|---|---|---|
+/// | `workers` | 4 | parallel samplers `n` | ≥ 1 |
+/// | `rollout_len` | 20 | steps per perturbation `N` | ≥ 1 |
+/// | `segments` | 16 | perturbations per worker per iteration `H` (train frequency) | ≥ 1 (even with `antithetic`) |
+/// | `sigma` | 0.04 | parameter-noise std `σ` | > 0 |
+/// | `gamma` | 0.99 | discount `γ` | (0, 1] |
+/// | `lambda` | 0.95 | GAE `λ` (advantages and targets) | [0, 1] |
+/// | `actor` | Adam lr 0.005 | actor optimizer | lr > 0 |
+/// | `critic` | (256, 256) tanh, Adam 3e-4, M = 3, L = 4 | the value function | |
+/// | `use_critic` | true | `false`: `V ≡ 0` (ablation) | |
+/// | `use_gae` | true | `false`: segment advantage is the N-step residual (λ = 1 within a segment) | |
+/// | `shaping` | z-score | advantage normalization | |
+/// | `top_b` | none | keep only the `b` segments with the largest \|Â\| (ablation) | 1..=n·H |
+/// | `action_noise` | 0 | std of extra Gaussian action noise in training rollouts (ablation) | ≥ 0 |
+/// | `antithetic` | false | segments in ± pairs sharing one noise index | |
+/// | `reward_shift` | 0 | subtracted from every training reward | finite |
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ZoacConfig {
+    /// Parallel samplers `n`.
+    pub workers: usize,
+    /// Steps per perturbation `N`.
+    pub rollout_len: usize,
+    /// Perturbations per worker per iteration `H`.
+    pub segments: usize,
+    /// Parameter-noise std `σ`.
+    pub sigma: f64,
+    /// Discount `γ`.
+    pub gamma: f64,
+    /// GAE `λ`.
+    pub lambda: f64,
+    /// Actor optimizer (Adam, gradient ascent on Eq. 16).
+    pub actor: AdamConfig,
+    /// The critic.
+    pub critic: MlpCriticConfig,
+    /// `false`: `V ≡ 0`.
+    pub use_critic: bool,
+    /// `false`: no GAE weighting inside a segment.
+    pub use_gae: bool,
+    /// Advantage shaping.
+    pub shaping: Shaping,
+    /// Top-b direction sifting.
+    pub top_b: Option<usize>,
+    /// Extra Gaussian action noise std.
+    pub action_noise: f64,
+    /// Antithetic pairs.
+    pub antithetic: bool,
+    /// Subtracted from every training reward.
+    pub reward_shift: f64,
+}
+
+impl Default for ZoacConfig {
+    fn default() -> Self {
+        ZoacConfig {
+            workers: 4,
+            rollout_len: 20,
+            segments: 16,
+            sigma: 0.04,
+            gamma: 0.99,
+            lambda: 0.95,
+            actor: AdamConfig::with_lr(0.005),
+            critic: MlpCriticConfig::default(),
+            use_critic: true,
+            use_gae: true,
+            shaping: Shaping::ZScore,
+            top_b: None,
+            action_noise: 0.0,
+            antithetic: false,
+            reward_shift: 0.0,
+        }
+    }
+}
+
+/// Evolution Strategies (Salimans et al. 2017): episode-wise perturbation, antithetic pairs,
+/// centered ranks, Adam, optional L2 weight decay.
+///
+/// | name | default | purpose | range |
+/// |---|---|---|---|
+/// | `workers` | 4 | parallel samplers | ≥ 1 |
+/// | `directions` | 8 | antithetic pairs per iteration (spread round-robin over workers) | ≥ 1 |
+/// | `sigma` | 0.02 | parameter-noise std | > 0 |
+/// | `optimizer` | Adam lr 0.01 | | |
+/// | `l2` | 0.005 | weight decay coefficient | ≥ 0 |
+/// | `shaping` | centered-rank | fitness shaping | |
+/// | `reward_shift` | 0 | subtracted from every training reward | finite |
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EsConfig {
+    /// Parallel samplers.
+    pub workers: usize,
+    /// Antithetic pairs per iteration.
+    pub directions: usize,
+    /// Parameter-noise std.
+    pub sigma: f64,
+    /// Optimizer.
+    pub optimizer: AdamConfig,
+    /// L2 weight decay.
+    pub l2: f64,
+    /// Fitness shaping.
+    pub shaping: Shaping,
+    /// Subtracted from every training reward.
+    pub reward_shift: f64,
+}
+
+impl Default for EsConfig {
+    fn default() -> Self {
+        EsConfig {
+            workers: 4,
+            directions: 8,
+            sigma: 0.02,
+            optimizer: AdamConfig::with_lr(0.01),
+            l2: 0.005,
+            shaping: Shaping::CenteredRank,
+            reward_shift: 0.0,
+        }
+    }
+}
+
+/// Augmented Random Search (Mania et al. 2018). V1 / V2 by `obs_norm.enabled` of the
+/// [`TrainConfig`]; the "-t" variants by `top_b < directions`.
+///
+/// | name | default | purpose | range |
+/// |---|---|---|---|
+/// | `workers` | 4 | parallel samplers | ≥ 1 |
+/// | `directions` | 8 | directions `N` (antithetic pairs) per iteration | ≥ 1 |
+/// | `top_b` | 4 | best directions `b` used in the update | 1..=directions |
+/// | `sigma` | 0.025 | exploration noise `ν` | > 0 |
+/// | `step_size` | 0.01 | `α` | > 0 |
+/// | `reward_shift` | 1.0 | subtracted from every training reward (survival bonus) | finite |
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArsConfig {
+    /// Parallel samplers.
+    pub workers: usize,
+    /// Directions per iteration.
+    pub directions: usize,
+    /// Best directions used.
+    pub top_b: usize,
+    /// Exploration noise std.
+    pub sigma: f64,
+    /// Step size `α`.
+    pub step_size: f64,
+    /// Subtracted from every training reward.
+    pub reward_shift: f64,
+}
+
+impl Default for ArsConfig {
+    fn default() -> Self {
+        ArsConfig {
+            workers: 4,
+            directions: 8,
+            top_b: 4,
+            sigma: 0.025,
+            step_size: 0.01,
+            reward_shift: 1.0,
+        }
+    }
+}
+
+/// Which algorithm, with its settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "name", rename_all = "kebab-case")]
+pub enum Algorithm {
+    /// Zeroth-Order Actor-Critic.
+    Zoac(ZoacConfig),
+    /// Evolution Strategies.
+    Es(EsConfig),
+    /// Augmented Random Search.
+    Ars(ArsConfig),
+}
+
+impl Algorithm {
+    /// Number of workers.
+    pub fn workers(&self) -> usize {
+        match self {
+            Algorithm::Zoac(c) => c.workers,
+            Algorithm::Es(c) => c.workers,
+            Algorithm::Ars(c) => c.workers,
+        }
+    }
+    /// Short name: `zoac`, `es`, `ars`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Algorithm::Zoac(_) => "zoac",
+            Algorithm::Es(_) => "es",
+            Algorithm::Ars(_) => "ars",
+        }
+    }
+}
+
+/// Everything the engine needs besides the task and the policy.
+///
+/// | name | default | purpose |
+/// |---|---|---|
+/// | `seed` | 0 | the one seed every stream derives from |
+/// | `algorithm` | ZOAC defaults | |
+/// | `obs_norm` | on, clip 10 | observation normalization |
+/// | `noise_table_size` | 25 000 000 | f32 entries in the shared noise table |
+/// | `eval_episodes` | 10 | `K`, deterministic evaluation episodes |
+/// | `eval_every` | 10 | evaluate every this many iterations (0: never during training) |
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainConfig {
+    /// Run seed.
+    pub seed: u64,
+    /// Algorithm and its settings.
+    pub algorithm: Algorithm,
+    /// Observation normalization.
+    pub obs_norm: ObsNormConfig,
+    /// Entries in the noise table.
+    pub noise_table_size: usize,
+    /// Evaluation episodes `K`.
+    pub eval_episodes: usize,
+    /// Evaluate every this many iterations.
+    pub eval_every: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            seed: 0,
+            algorithm: Algorithm::Zoac(ZoacConfig::default()),
+            obs_norm: ObsNormConfig::default(),
+            noise_table_size: 25_000_000,
+            eval_episodes: 10,
+            eval_every: 10,
+        }
+    }
+}
+
+fn positive(field: &'static str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(field, v, "must be finite and > 0"))
+    }
+}
+
+fn at_least_one(field: &'static str, v: usize) -> Result<()> {
+    if v >= 1 {
+        Ok(())
+    } else {
+        Err(Error::invalid(field, v, "must be >= 1"))
+    }
+}
+
+fn finite(field: &'static str, v: f64) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::invalid(field, v, "must be finite"))
+    }
+}
+
+impl ZoacConfig {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// The first invalid field, by name and value.
+    pub fn validate(&self) -> Result<()> {
+        at_least_one("workers", self.workers)?;
+        at_least_one("rollout_len", self.rollout_len)?;
+        at_least_one("segments", self.segments)?;
+        positive("sigma", self.sigma)?;
+        if !(self.gamma > 0.0 && self.gamma <= 1.0) {
+            return Err(Error::invalid("gamma", self.gamma, "must be in (0, 1]"));
+        }
+        if !(0.0..=1.0).contains(&self.lambda) {
+            return Err(Error::invalid("lambda", self.lambda, "must be in [0, 1]"));
+        }
+        self.actor.validate("actor")?;
+        if self.use_critic {
+            self.critic.validate()?;
+        }
+        if let Some(b) = self.top_b
+            && (b == 0 || b > self.workers * self.segments)
+        {
+            return Err(Error::invalid(
+                "top_b",
+                b,
+                "must be in 1..=workers*segments",
+            ));
+        }
+        if !(self.action_noise.is_finite() && self.action_noise >= 0.0) {
+            return Err(Error::invalid(
+                "action_noise",
+                self.action_noise,
+                "must be finite and >= 0",
+            ));
+        }
+        if self.antithetic && self.segments % 2 != 0 {
+            return Err(Error::invalid(
+                "segments",
+                self.segments,
+                "must be even with antithetic pairs",
+            ));
+        }
+        finite("reward_shift", self.reward_shift)
+    }
+}
+
+impl EsConfig {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// The first invalid field, by name and value.
+    pub fn validate(&self) -> Result<()> {
+        at_least_one("workers", self.workers)?;
+        at_least_one("directions", self.directions)?;
+        positive("sigma", self.sigma)?;
+        self.optimizer.validate("optimizer")?;
+        if !(self.l2.is_finite() && self.l2 >= 0.0) {
+            return Err(Error::invalid("l2", self.l2, "must be finite and >= 0"));
+        }
+        finite("reward_shift", self.reward_shift)
+    }
+}
+
+impl ArsConfig {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// The first invalid field, by name and value.
+    pub fn validate(&self) -> Result<()> {
+        at_least_one("workers", self.workers)?;
+        at_least_one("directions", self.directions)?;
+        if self.top_b == 0 || self.top_b > self.directions {
+            return Err(Error::invalid(
+                "top_b",
+                self.top_b,
+                "must be in 1..=directions",
+            ));
+        }
+        positive("sigma", self.sigma)?;
+        positive("step_size", self.step_size)?;
+        finite("reward_shift", self.reward_shift)
+    }
+}
+
+impl TrainConfig {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// The first invalid field, by name and value.
+    pub fn validate(&self) -> Result<()> {
+        match &self.algorithm {
+            Algorithm::Zoac(c) => c.validate()?,
+            Algorithm::Es(c) => c.validate()?,
+            Algorithm::Ars(c) => c.validate()?,
+        }
+        positive("obs_norm.clip", self.obs_norm.clip)?;
+        at_least_one("noise_table_size", self.noise_table_size)?;
+        at_least_one("eval_episodes", self.eval_episodes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_settings_are_named() {
+        let bad = |f: &dyn Fn(&mut ZoacConfig), name: &str| {
+            let mut c = ZoacConfig::default();
+            f(&mut c);
+            let e = c.validate().unwrap_err().to_string();
+            assert!(e.contains(name), "{e} should name {name}");
+        };
+        bad(&|c| c.sigma = -0.1, "`sigma` = -0.1");
+        bad(&|c| c.sigma = 0.0, "`sigma` = 0");
+        bad(&|c| c.rollout_len = 0, "`rollout_len` = 0");
+        bad(&|c| c.workers = 0, "`workers` = 0");
+        bad(&|c| c.actor.lr = 0.0, "actor");
+        bad(&|c| c.gamma = 1.5, "`gamma` = 1.5");
+        bad(&|c| c.top_b = Some(10_000), "`top_b` = 10000");
+        bad(&|c| c.critic.epochs = 0, "epochs");
+        ZoacConfig::default().validate().unwrap();
+        EsConfig::default().validate().unwrap();
+        ArsConfig::default().validate().unwrap();
+        let t = TrainConfig {
+            noise_table_size: 0,
+            ..TrainConfig::default()
+        };
+        assert!(
+            t.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("noise_table_size")
+        );
+    }
+
+    #[test]
+    fn unknown_keys_are_refused() {
+        let e = serde_json::from_str::<ZoacConfig>(r#"{"sigmaa": 0.1}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sigmaa"), "{e}");
+    }
+}

@@ -1,0 +1,992 @@
+//! The engine: one [`Trainer`] runs ZOAC, ES or ARS over any [`Policy`] and any [`Env`].
+//!
+//! One ZOAC iteration ([`Trainer::iterate`]) reads top to bottom:
+//!
+//! 1. **rollouts**: `n` workers (rayon), each with its own task instance, run `H` segments of
+//!    `N` steps with `θ + σε_{i,j}` (timestep-wise perturbation), tagging each segment with its
+//!    noise index;
+//! 2. **critic values** `V_w(s)` of every visited state, with the critic *before* its update;
+//! 3. **segment advantages** (Eq. 15) and **value targets** (Eq. 13);
+//! 4. **critic fit** (Eq. 14, first order, `M` epochs of `L` minibatches);
+//! 5. **actor step** along Eq. 16, `(1 / nHσ) Σ Â ε` (zeroth order, Adam);
+//! 6. **observation statistics** merged from all workers, frozen for the next iteration;
+//! 7. **evaluation** (noise off) every `eval_every` iterations, and the report.
+//!
+//! ES and ARS use the same rollouts with one perturbation per episode and antithetic pairs.
+//!
+//! # Determinism
+//! Every random stream is a named PRNG seeded from (seed, stream, iteration, worker), and each
+//! worker's work is a fixed item, so results are bit-identical whatever the thread count. The
+//! actor gradient is summed over segments in a fixed order, in parallel over parameter chunks.
+
+use crate::config::{Algorithm, Shaping, TrainConfig};
+use crate::critic::Critic;
+use crate::env::{Env, EnvFactory};
+use crate::error::{Error, Result, check_finite, check_len};
+use crate::gae::{centered_ranks, segment_advantage, td_residuals, value_targets, z_normalize};
+use crate::mlp_critic::MlpCritic;
+use crate::noise::NoiseTable;
+use crate::normalizer::{ObsNormalizer, RunningStat};
+use crate::optim::Adam;
+use crate::policy::Policy;
+use crate::rollout::{RolloutCtx, Worker, WorkerState};
+use crate::seed::{Stream, ZRng, derive_seed, rng_for};
+use rayon::prelude::*;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Parameters per parallel chunk of the actor gradient.
+const GRAD_CHUNK: usize = 2048;
+
+/// What one iteration reports to observers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IterReport {
+    /// Iterations completed (1 after the first).
+    pub iteration: u64,
+    /// Training env steps so far (evaluation steps are not counted).
+    pub env_steps: u64,
+    /// Training env steps in this iteration.
+    pub iter_steps: u64,
+    /// Mean return of the training episodes (perturbed policies) completed in this iteration.
+    pub train_return: Option<f64>,
+    /// Mean deterministic evaluation return, when evaluated this iteration.
+    pub eval_return: Option<f64>,
+    /// Critic loss of the last epoch (ZOAC with a critic).
+    pub critic_loss: Option<f64>,
+    /// Euclidean norm of the actor's update direction (before the optimizer).
+    pub grad_norm: f64,
+    /// Wall time since the run started (including earlier sessions when resumed), seconds.
+    pub wall_time_s: f64,
+    /// Wall time of this iteration, seconds.
+    pub iter_time_s: f64,
+}
+
+/// What an observer asks the loop to do next.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    /// Go on.
+    Continue,
+    /// Stop after this iteration.
+    Stop,
+}
+
+/// Receives every iteration's report (progress bars, CSV writers, early stopping).
+pub trait Observer {
+    /// Called after each iteration.
+    ///
+    /// # Errors
+    /// Any failure stops the run with that error.
+    fn observe(&mut self, report: &IterReport) -> Result<Control>;
+}
+
+impl<F: FnMut(&IterReport) -> Result<Control>> Observer for F {
+    fn observe(&mut self, report: &IterReport) -> Result<Control> {
+        self(report)
+    }
+}
+
+/// When [`Trainer::run`] stops; the first limit reached wins.
+#[derive(Clone, Debug, Default)]
+pub struct RunLimits {
+    /// Stop once this many training env steps are done.
+    pub max_env_steps: Option<u64>,
+    /// Stop after this many iterations (in total, counting resumed ones).
+    pub max_iterations: Option<u64>,
+    /// Stop once an evaluation reaches this return.
+    pub target_return: Option<f64>,
+    /// Stop after this much wall time in this call.
+    pub time_limit: Option<Duration>,
+    /// Write a checkpoint every this many iterations (0: only at the end) to `checkpoint_path`.
+    pub checkpoint_every: u64,
+    /// Where checkpoints go.
+    pub checkpoint_path: Option<std::path::PathBuf>,
+    /// Set from outside (Ctrl-C) to stop cleanly after the current iteration.
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+/// Why [`Trainer::run`] returned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// `max_env_steps` reached.
+    StepBudget,
+    /// `max_iterations` reached.
+    Iterations,
+    /// `target_return` reached.
+    Target,
+    /// `time_limit` reached.
+    TimeLimit,
+    /// An observer or the stop flag asked for it.
+    Requested,
+}
+
+/// All state of a run, for exact resumption.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint<C> {
+    /// Format version of this record.
+    pub format_version: u32,
+    /// The resolved configuration.
+    pub config: TrainConfig,
+    /// Iterations completed.
+    pub iteration: u64,
+    /// Training env steps so far.
+    pub env_steps: u64,
+    /// Actor parameters θ.
+    pub theta: Vec<f64>,
+    /// Actor optimizer (ZOAC, ES).
+    pub actor_opt: Option<Adam<f64>>,
+    /// The critic (ZOAC with a critic).
+    pub critic: Option<C>,
+    /// Running observation statistics.
+    pub obs_stat: RunningStat,
+    /// The frozen normalizer for the next iteration.
+    pub normalizer: ObsNormalizer,
+    /// Per-worker state (running episodes).
+    pub workers: Vec<WorkerState>,
+    /// Best evaluation return so far.
+    pub best_eval: Option<f64>,
+    /// θ at the best evaluation.
+    pub best_theta: Option<Vec<f64>>,
+    /// Normalizer at the best evaluation.
+    pub best_normalizer: Option<ObsNormalizer>,
+    /// Wall time used so far, seconds.
+    pub wall_time_s: f64,
+}
+
+/// Current checkpoint format.
+pub const CHECKPOINT_FORMAT: u32 = 1;
+
+impl<C: Serialize + DeserializeOwned> Checkpoint<C> {
+    /// Writes the checkpoint as JSON, atomically (temporary file, then rename).
+    ///
+    /// # Errors
+    /// [`Error::Io`] on a file-system failure.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let io = |source| Error::Io {
+            path: path.display().to_string(),
+            source,
+        };
+        let json = serde_json::to_vec(self).map_err(|e| Error::Corrupt {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        write_atomic(path, &json).map_err(io)
+    }
+
+    /// Reads a checkpoint written by [`Checkpoint::save`].
+    ///
+    /// # Errors
+    /// [`Error::Io`] when unreadable, [`Error::Corrupt`] when it does not decode or has another
+    /// format version.
+    pub fn load(path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let c: Self = serde_json::from_slice(&bytes).map_err(|e| Error::Corrupt {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        if c.format_version != CHECKPOINT_FORMAT {
+            return Err(Error::Corrupt {
+                path: path.display().to_string(),
+                reason: format!(
+                    "format version {} (this build reads {CHECKPOINT_FORMAT})",
+                    c.format_version
+                ),
+            });
+        }
+        Ok(c)
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, synced, renamed.
+///
+/// # Errors
+/// Any I/O failure.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
+}
+
+struct EvalSlot<E, P> {
+    env: E,
+    policy: P,
+}
+
+/// Options for [`run_episode`]: noise for robustness tests.
+#[derive(Debug, Default)]
+pub struct EpisodeNoise<'a> {
+    /// Std of Gaussian noise added to the *normalized* observation at every step.
+    pub obs_std: f64,
+    /// The RNG drawing it (required when `obs_std > 0`).
+    pub rng: Option<&'a mut ZRng>,
+}
+
+/// Runs one deterministic episode of `policy` (its current parameters) with a frozen
+/// normalizer, from `reset(Some(seed))` to termination or truncation. Returns (return, length).
+///
+/// # Errors
+/// Task or policy failures, non-finite numbers, or a task without a time limit that runs
+/// longer than `max_steps`.
+pub fn run_episode<E: Env + ?Sized, P: Policy + ?Sized>(
+    env: &mut E,
+    policy: &mut P,
+    normalizer: &ObsNormalizer,
+    seed: u64,
+    max_steps: usize,
+    mut noise: EpisodeNoise<'_>,
+) -> Result<(f64, usize)> {
+    let (od, ad) = (env.obs_dim(), env.act_dim());
+    check_len("normalizer", od, normalizer.dim())?;
+    let (mut raw, mut norm, mut action) = (vec![0.0; od], vec![0.0; od], vec![0.0; ad]);
+    env.reset(Some(seed), &mut raw)?;
+    policy.reset();
+    let gauss = rand_distr::StandardNormal;
+    let mut ret = 0.0;
+    for t in 0..max_steps {
+        check_finite("observation", &raw)?;
+        normalizer.normalize(&raw, &mut norm)?;
+        if noise.obs_std > 0.0
+            && let Some(rng) = noise.rng.as_deref_mut()
+        {
+            for x in norm.iter_mut() {
+                let z: f64 = rand::RngExt::sample(rng, gauss);
+                *x += noise.obs_std * z;
+            }
+        }
+        policy.act(&norm, &mut action)?;
+        check_finite("action", &action)?;
+        let st = env.step(&action, &mut raw)?;
+        if !st.reward.is_finite() {
+            return Err(Error::NonFinite {
+                what: "reward",
+                index: 0,
+                value: st.reward,
+            });
+        }
+        ret += st.reward;
+        if st.done() {
+            return Ok((ret, t + 1));
+        }
+    }
+    Ok((ret, max_steps))
+}
+
+/// Trains a policy `P` on tasks from factory `F` with ZOAC, ES or ARS; `C` is the critic.
+pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
+    config: TrainConfig,
+    factory: F,
+    template: P,
+    theta: Vec<f64>,
+    workers: Vec<Worker<F::Env, P>>,
+    eval_slots: Vec<EvalSlot<F::Env, P>>,
+    noise: NoiseTable,
+    critic: Option<C>,
+    actor_opt: Option<Adam<f64>>,
+    obs_stat: RunningStat,
+    normalizer: ObsNormalizer,
+    iteration: u64,
+    env_steps: u64,
+    best_eval: Option<f64>,
+    best_theta: Option<Vec<f64>>,
+    best_normalizer: Option<ObsNormalizer>,
+    wall_before: f64,
+    started: Instant,
+    max_episode_steps: usize,
+    // Per-iteration scratch, reused.
+    seg_index: Vec<usize>,
+    seg_sign: Vec<f64>,
+    seg_weight: Vec<f64>,
+    order: Vec<usize>,
+    ranks: Vec<f64>,
+    grad: Vec<f64>,
+    step_dir: Vec<f64>,
+    fit_obs: Vec<f64>,
+    fit_targets: Vec<f64>,
+}
+
+impl<F: EnvFactory, P: Policy + Clone> Trainer<F, P, MlpCritic> {
+    /// A new run: validates `config`, checks that `policy` fits the task, builds the noise table,
+    /// the workers and (for ZOAC) the default MLP critic. θ starts at the policy's parameters.
+    ///
+    /// # Errors
+    /// An invalid setting (named), a size mismatch, or a task that cannot be made.
+    pub fn new(config: TrainConfig, factory: F, policy: P) -> Result<Self> {
+        config.validate()?;
+        let probe = factory.make()?;
+        let critic = match &config.algorithm {
+            Algorithm::Zoac(z) if z.use_critic => {
+                let mut rng = rng_for(config.seed, Stream::CriticInit, 0, 0, 0);
+                Some(MlpCritic::new(probe.obs_dim(), &z.critic, &mut rng)?)
+            }
+            _ => None,
+        };
+        Self::build(config, factory, policy, critic, probe)
+    }
+}
+
+impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + DeserializeOwned>
+    Trainer<F, P, C>
+{
+    /// A new run with a critic of your own (ignored unless the algorithm is ZOAC with a critic).
+    ///
+    /// # Errors
+    /// As [`Trainer::new`], and a critic whose observation size does not fit the task.
+    pub fn with_critic(config: TrainConfig, factory: F, policy: P, critic: C) -> Result<Self> {
+        config.validate()?;
+        let probe = factory.make()?;
+        let critic = match &config.algorithm {
+            Algorithm::Zoac(z) if z.use_critic => Some(critic),
+            _ => None,
+        };
+        Self::build(config, factory, policy, critic, probe)
+    }
+
+    fn build(
+        config: TrainConfig,
+        factory: F,
+        policy: P,
+        critic: Option<C>,
+        probe: F::Env,
+    ) -> Result<Self> {
+        if policy.obs_dim() != probe.obs_dim() {
+            return Err(Error::SizeMismatch {
+                what: "observation size",
+                policy: policy.obs_dim(),
+                env: probe.obs_dim(),
+            });
+        }
+        if policy.act_dim() != probe.act_dim() {
+            return Err(Error::SizeMismatch {
+                what: "action size",
+                policy: policy.act_dim(),
+                env: probe.act_dim(),
+            });
+        }
+        if let Some(c) = &critic
+            && c.obs_dim() != probe.obs_dim()
+        {
+            return Err(Error::SizeMismatch {
+                what: "critic observation size",
+                policy: c.obs_dim(),
+                env: probe.obs_dim(),
+            });
+        }
+        let d = policy.num_params();
+        let theta = policy.params();
+        check_finite("initial parameters", &theta)?;
+        let noise = NoiseTable::new(config.noise_table_size, config.seed)?;
+        noise.check_dim(d)?;
+        let max_episode_steps = match (&config.algorithm, probe.max_episode_steps()) {
+            (_, Some(t)) => t,
+            (Algorithm::Zoac(_), None) => usize::MAX,
+            (_, None) => {
+                return Err(Error::invalid(
+                    "algorithm",
+                    config.algorithm.name(),
+                    "episode-wise perturbation (ES/ARS) needs a task with a time limit",
+                ));
+            }
+        };
+        let actor_opt = match &config.algorithm {
+            Algorithm::Zoac(z) => Some(Adam::new(d, z.actor)?),
+            Algorithm::Es(e) => Some(Adam::new(d, e.optimizer)?),
+            Algorithm::Ars(_) => None,
+        };
+        let od = probe.obs_dim();
+        let mut workers = Vec::with_capacity(config.algorithm.workers());
+        let mut probe = Some(probe);
+        for id in 0..config.algorithm.workers() {
+            let env = match probe.take() {
+                Some(e) => e,
+                None => factory.make()?,
+            };
+            workers.push(Worker::new(id, env, policy.clone()));
+        }
+        let normalizer = ObsNormalizer::identity(od, config.obs_norm.enabled, config.obs_norm.clip);
+        Ok(Trainer {
+            obs_stat: RunningStat::new(od),
+            normalizer,
+            theta,
+            workers,
+            eval_slots: Vec::new(),
+            noise,
+            critic,
+            actor_opt,
+            iteration: 0,
+            env_steps: 0,
+            best_eval: None,
+            best_theta: None,
+            best_normalizer: None,
+            wall_before: 0.0,
+            started: Instant::now(),
+            max_episode_steps,
+            seg_index: Vec::new(),
+            seg_sign: Vec::new(),
+            seg_weight: Vec::new(),
+            order: Vec::new(),
+            ranks: Vec::new(),
+            grad: vec![0.0; d],
+            step_dir: vec![0.0; d],
+            fit_obs: Vec::new(),
+            fit_targets: Vec::new(),
+            config,
+            factory,
+            template: policy,
+        })
+    }
+
+    /// Resumes from a checkpoint. The factory and policy template must be the ones of the
+    /// original run (same task, same policy kind and sizes).
+    ///
+    /// Running episodes continue exactly when the task supports [`Env::snapshot`]; otherwise
+    /// they are dropped and each worker starts its next episode.
+    ///
+    /// # Errors
+    /// A checkpoint that does not fit the task or policy.
+    pub fn resume(ckpt: Checkpoint<C>, factory: F, policy: P) -> Result<Self> {
+        let critic = ckpt.critic.clone();
+        let probe = factory.make()?;
+        let mut t = Self::build(ckpt.config.clone(), factory, policy, critic, probe)?;
+        check_len("checkpoint theta", t.theta.len(), ckpt.theta.len())?;
+        check_len("checkpoint workers", t.workers.len(), ckpt.workers.len())?;
+        check_len(
+            "checkpoint normalizer",
+            t.normalizer.dim(),
+            ckpt.normalizer.dim(),
+        )?;
+        ckpt.normalizer.validate()?;
+        check_finite("checkpoint theta", &ckpt.theta)?;
+        t.theta = ckpt.theta;
+        if ckpt.actor_opt.is_some() != t.actor_opt.is_some() {
+            return Err(Error::CheckpointMismatch(
+                "actor optimizer state does not fit the algorithm".into(),
+            ));
+        }
+        t.actor_opt = ckpt.actor_opt;
+        t.obs_stat = ckpt.obs_stat;
+        t.normalizer = ckpt.normalizer;
+        for (w, s) in t.workers.iter_mut().zip(&ckpt.workers) {
+            w.restore(s)?;
+        }
+        t.iteration = ckpt.iteration;
+        t.env_steps = ckpt.env_steps;
+        t.best_eval = ckpt.best_eval;
+        t.best_theta = ckpt.best_theta;
+        t.best_normalizer = ckpt.best_normalizer;
+        t.wall_before = ckpt.wall_time_s;
+        Ok(t)
+    }
+
+    /// A checkpoint of the current state (between iterations).
+    pub fn checkpoint(&self) -> Checkpoint<C> {
+        Checkpoint {
+            format_version: CHECKPOINT_FORMAT,
+            config: self.config.clone(),
+            iteration: self.iteration,
+            env_steps: self.env_steps,
+            theta: self.theta.clone(),
+            actor_opt: self.actor_opt.clone(),
+            critic: self.critic.clone(),
+            obs_stat: self.obs_stat.clone(),
+            normalizer: self.normalizer.clone(),
+            workers: self.workers.iter().map(|w| w.state()).collect(),
+            best_eval: self.best_eval,
+            best_theta: self.best_theta.clone(),
+            best_normalizer: self.best_normalizer.clone(),
+            wall_time_s: self.wall_time_s(),
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrainConfig {
+        &self.config
+    }
+    /// Current θ.
+    pub fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+    /// The normalizer the current θ acts with.
+    pub fn normalizer(&self) -> &ObsNormalizer {
+        &self.normalizer
+    }
+    /// The critic, if any.
+    pub fn critic(&self) -> Option<&C> {
+        self.critic.as_ref()
+    }
+    /// Iterations done.
+    pub fn iteration(&self) -> u64 {
+        self.iteration
+    }
+    /// Training env steps done.
+    pub fn env_steps(&self) -> u64 {
+        self.env_steps
+    }
+    /// Best evaluation so far: (return, θ, normalizer).
+    pub fn best(&self) -> Option<(f64, &[f64], &ObsNormalizer)> {
+        match (self.best_eval, &self.best_theta, &self.best_normalizer) {
+            (Some(r), Some(t), Some(n)) => Some((r, t.as_slice(), n)),
+            _ => None,
+        }
+    }
+    /// A copy of the policy template with the current θ.
+    ///
+    /// # Errors
+    /// Whatever the policy's `set_params` reports.
+    pub fn policy(&self) -> Result<P> {
+        let mut p = self.template.clone();
+        p.set_params(&self.theta)?;
+        Ok(p)
+    }
+    /// Wall time of the run so far, seconds.
+    pub fn wall_time_s(&self) -> f64 {
+        self.wall_before + self.started.elapsed().as_secs_f64()
+    }
+
+    /// Deterministic evaluation: `K = eval_episodes` episodes of the noise-free policy with the
+    /// current normalizer, from fixed evaluation seeds apart from the training seeds. Returns
+    /// the episode returns in seed order.
+    ///
+    /// # Errors
+    /// Task or policy failures.
+    pub fn evaluate(&mut self) -> Result<Vec<f64>> {
+        let k = self.config.eval_episodes;
+        while self.eval_slots.len() < k {
+            let env = self.factory.make()?;
+            self.eval_slots.push(EvalSlot {
+                env,
+                policy: self.template.clone(),
+            });
+        }
+        let (seed, theta, normalizer, max_steps) = (
+            self.config.seed,
+            &self.theta,
+            &self.normalizer,
+            self.max_episode_steps,
+        );
+        self.eval_slots[..k]
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, slot)| {
+                slot.policy.set_params(theta)?;
+                let s = derive_seed(seed, Stream::EvalReset, i as u64, 0, 0);
+                run_episode(
+                    &mut slot.env,
+                    &mut slot.policy,
+                    normalizer,
+                    s,
+                    max_steps,
+                    EpisodeNoise::default(),
+                )
+                .map(|r| r.0)
+            })
+            .collect()
+    }
+
+    /// One iteration of the configured algorithm (see the module docs for the data flow).
+    ///
+    /// # Errors
+    /// Task, policy or critic failures, and non-finite numbers anywhere.
+    pub fn iterate(&mut self) -> Result<IterReport> {
+        let t0 = Instant::now();
+        let (grad_norm, critic_loss) = match self.config.algorithm.clone() {
+            Algorithm::Zoac(z) => self.iterate_zoac(&z)?,
+            Algorithm::Es(e) => (self.iterate_es(&e)?, None),
+            Algorithm::Ars(a) => (self.iterate_ars(&a)?, None),
+        };
+        check_finite("parameters", &self.theta)?;
+        // Observation statistics: merged in worker order, frozen for the next iteration.
+        let mut iter_steps = 0u64;
+        let mut completed = 0usize;
+        let mut ret_sum = 0.0;
+        for w in &mut self.workers {
+            self.obs_stat.merge(&w.stat)?;
+            w.stat.clear();
+            iter_steps += w.steps() as u64;
+            completed += w.completed.len();
+            ret_sum += w.completed.iter().sum::<f64>();
+        }
+        self.normalizer = ObsNormalizer::from_stat(
+            &self.obs_stat,
+            self.config.obs_norm.enabled,
+            self.config.obs_norm.clip,
+        );
+        self.env_steps += iter_steps;
+        self.iteration += 1;
+        let eval_return =
+            if self.config.eval_every > 0 && self.iteration % self.config.eval_every as u64 == 0 {
+                let rets = self.evaluate()?;
+                let mean = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
+                if self.best_eval.is_none_or(|b| mean > b) {
+                    self.best_eval = Some(mean);
+                    self.best_theta = Some(self.theta.clone());
+                    self.best_normalizer = Some(self.normalizer.clone());
+                }
+                Some(mean)
+            } else {
+                None
+            };
+        Ok(IterReport {
+            iteration: self.iteration,
+            env_steps: self.env_steps,
+            iter_steps,
+            train_return: (completed > 0).then(|| ret_sum / completed as f64),
+            eval_return,
+            critic_loss,
+            grad_norm,
+            wall_time_s: self.wall_time_s(),
+            iter_time_s: t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    fn rollouts(
+        workers: &mut [Worker<F::Env, P>],
+        ctx: &RolloutCtx<'_>,
+        per_worker: &(dyn Fn(usize) -> usize + Sync),
+    ) -> Result<()> {
+        workers.par_iter_mut().try_for_each(|w| {
+            let count = per_worker(w.id);
+            w.rollout(ctx, count)
+        })
+    }
+
+    fn iterate_zoac(&mut self, z: &crate::config::ZoacConfig) -> Result<(f64, Option<f64>)> {
+        // 1. Rollouts with timestep-wise perturbation.
+        let store_obs = z.use_critic;
+        let theta = std::mem::take(&mut self.theta);
+        let normalizer = self.normalizer.clone();
+        let ctx = RolloutCtx {
+            seed: self.config.seed,
+            iteration: self.iteration,
+            theta: &theta,
+            sigma: z.sigma,
+            noise: &self.noise,
+            normalizer: &normalizer,
+            segment_len: Some(z.rollout_len),
+            antithetic: z.antithetic,
+            reward_shift: z.reward_shift,
+            action_noise: z.action_noise,
+            store_obs,
+        };
+        let segments = z.segments;
+        let res = Self::rollouts(&mut self.workers, &ctx, &|_| segments);
+        self.theta = theta;
+        res?;
+
+        // 2–3. Critic values (before the update), segment advantages (Eq. 15), targets (Eq. 13).
+        let od = self.normalizer.dim();
+        let gl_adv = if z.use_gae {
+            z.gamma * z.lambda
+        } else {
+            z.gamma
+        };
+        let gl_target = z.gamma * z.lambda;
+        self.seg_index.clear();
+        self.seg_sign.clear();
+        self.seg_weight.clear();
+        self.fit_obs.clear();
+        self.fit_targets.clear();
+        for w in &mut self.workers {
+            let steps = w.steps();
+            let rows = steps + w.boot_steps.len() + usize::from(w.tail_boot);
+            w.values.clear();
+            w.values.resize(rows, 0.0);
+            if let Some(critic) = self.critic.as_mut() {
+                critic.values(&w.obs[..rows * od], &mut w.values)?;
+            }
+            w.next_values.clear();
+            w.next_values.resize(steps, 0.0);
+            let mut boot = 0usize;
+            // With V ≡ 0 every next-state value is 0 (and no bootstrap rows were stored).
+            for t in (0..steps).filter(|_| self.critic.is_some()) {
+                w.next_values[t] = if w.terminated[t] {
+                    0.0
+                } else if w.ends[t] {
+                    boot += 1;
+                    w.values[steps + boot - 1]
+                } else if t + 1 == steps {
+                    w.values[rows - 1]
+                } else {
+                    w.values[t + 1]
+                };
+            }
+            w.deltas.clear();
+            w.deltas.resize(steps, 0.0);
+            td_residuals(
+                &w.rewards,
+                &w.values[..steps],
+                &w.next_values,
+                z.gamma,
+                &mut w.deltas,
+            );
+            for s in &w.segments {
+                self.seg_index.push(s.noise_index);
+                self.seg_sign.push(s.sign);
+                self.seg_weight
+                    .push(segment_advantage(&w.deltas[s.start..s.end], gl_adv));
+            }
+            if self.critic.is_some() {
+                w.targets.clear();
+                w.targets.resize(steps, 0.0);
+                value_targets(
+                    &w.deltas,
+                    &w.values[..steps],
+                    &w.ends,
+                    gl_target,
+                    &mut w.targets,
+                );
+                self.fit_obs.extend_from_slice(&w.obs[..steps * od]);
+                self.fit_targets.extend_from_slice(&w.targets);
+            }
+        }
+        check_finite("segment advantage", &self.seg_weight)?;
+
+        // 4. Critic fit (first order).
+        let critic_loss = match self.critic.as_mut() {
+            Some(critic) => {
+                let mut rng = rng_for(self.config.seed, Stream::Critic, self.iteration, 0, 0);
+                Some(critic.fit(&self.fit_obs, &self.fit_targets, &mut rng)?.loss)
+            }
+            None => None,
+        };
+
+        // 5. Actor step along Eq. 16 (zeroth order).
+        let count = self.shape_weights(z.shaping, z.top_b);
+        let scale = 1.0 / (count as f64 * z.sigma);
+        let grad_norm = self.accumulate_gradient(scale)?;
+        for (s, g) in self.step_dir.iter_mut().zip(&self.grad) {
+            *s = -g; // Adam descends; Eq. 16 ascends.
+        }
+        if let Some(opt) = self.actor_opt.as_mut() {
+            opt.step(&mut self.theta, &self.step_dir)?;
+        }
+        Ok((grad_norm, critic_loss))
+    }
+
+    /// Shapes `seg_weight` in place; zeroes all but the top-b by |weight|. Returns the divisor.
+    fn shape_weights(&mut self, shaping: Shaping, top_b: Option<usize>) -> usize {
+        match shaping {
+            Shaping::ZScore => z_normalize(&mut self.seg_weight),
+            Shaping::CenteredRank => {
+                self.ranks.clear();
+                self.ranks.resize(self.seg_weight.len(), 0.0);
+                centered_ranks(&self.seg_weight, &mut self.order, &mut self.ranks);
+                self.seg_weight.copy_from_slice(&self.ranks);
+            }
+            Shaping::None => {}
+        }
+        let n = self.seg_weight.len();
+        match top_b {
+            Some(b) if b < n => {
+                self.order.clear();
+                self.order.extend(0..n);
+                let w = &self.seg_weight;
+                self.order
+                    .sort_by(|&a, &c| w[c].abs().total_cmp(&w[a].abs()).then(a.cmp(&c)));
+                for &i in &self.order[b..] {
+                    self.seg_weight[i] = 0.0;
+                }
+                b
+            }
+            _ => n,
+        }
+    }
+
+    /// `grad = scale · Σ_j weight_j · sign_j · ε_j`, summed in segment order, in parallel over
+    /// parameter chunks. Returns its norm.
+    fn accumulate_gradient(&mut self, scale: f64) -> Result<f64> {
+        let (idx, sign, weight, noise) = (
+            &self.seg_index,
+            &self.seg_sign,
+            &self.seg_weight,
+            &self.noise,
+        );
+        let d = self.grad.len();
+        self.grad
+            .par_chunks_mut(GRAD_CHUNK)
+            .enumerate()
+            .try_for_each(|(c, g)| {
+                let off = c * GRAD_CHUNK;
+                g.iter_mut().for_each(|x| *x = 0.0);
+                for j in 0..idx.len() {
+                    let coef = weight[j] * sign[j];
+                    if coef == 0.0 {
+                        continue;
+                    }
+                    let e = noise.slice(idx[j] + off, g.len())?;
+                    for (x, &v) in g.iter_mut().zip(e) {
+                        *x += coef * f64::from(v);
+                    }
+                }
+                g.iter_mut().for_each(|x| *x *= scale);
+                Ok::<(), Error>(())
+            })?;
+        debug_assert_eq!(self.grad.len(), d);
+        check_finite("actor gradient", &self.grad)?;
+        Ok(self.grad.iter().map(|x| x * x).sum::<f64>().sqrt())
+    }
+
+    /// Directions of worker `w` in ES/ARS: `k` with `k % n == w`.
+    fn directions_of(directions: usize, workers: usize, w: usize) -> usize {
+        (directions + workers - 1 - w) / workers
+    }
+
+    fn episodic_rollouts(
+        &mut self,
+        sigma: f64,
+        reward_shift: f64,
+        directions: usize,
+    ) -> Result<()> {
+        let theta = std::mem::take(&mut self.theta);
+        let normalizer = self.normalizer.clone();
+        let ctx = RolloutCtx {
+            seed: self.config.seed,
+            iteration: self.iteration,
+            theta: &theta,
+            sigma,
+            noise: &self.noise,
+            normalizer: &normalizer,
+            segment_len: None,
+            antithetic: true,
+            reward_shift,
+            action_noise: 0.0,
+            store_obs: false,
+        };
+        let n = self.workers.len();
+        let res = Self::rollouts(&mut self.workers, &ctx, &|w| {
+            2 * Self::directions_of(directions, n, w)
+        });
+        self.theta = theta;
+        res?;
+        self.seg_index.clear();
+        self.seg_sign.clear();
+        self.seg_weight.clear();
+        for w in &self.workers {
+            for s in &w.segments {
+                self.seg_index.push(s.noise_index);
+                self.seg_sign.push(s.sign);
+                // With γλ = 1 and V ≡ 0 this is the ZOAC segment advantage, summed the same way.
+                self.seg_weight
+                    .push(segment_advantage(&w.rewards[s.start..s.end], 1.0));
+            }
+        }
+        Ok(())
+    }
+
+    fn iterate_es(&mut self, e: &crate::config::EsConfig) -> Result<f64> {
+        self.episodic_rollouts(e.sigma, e.reward_shift, e.directions)?;
+        let count = self.shape_weights(e.shaping, None);
+        let grad_norm = self.accumulate_gradient(1.0 / (count as f64 * e.sigma))?;
+        for ((s, g), th) in self.step_dir.iter_mut().zip(&self.grad).zip(&self.theta) {
+            *s = -g + e.l2 * th;
+        }
+        if let Some(opt) = self.actor_opt.as_mut() {
+            opt.step(&mut self.theta, &self.step_dir)?;
+        }
+        Ok(grad_norm)
+    }
+
+    fn iterate_ars(&mut self, a: &crate::config::ArsConfig) -> Result<f64> {
+        self.episodic_rollouts(a.sigma, a.reward_shift, a.directions)?;
+        // Segments come in (+, −) pairs per direction. Keep the top b by max(r+, r−).
+        let pairs = self.seg_weight.len() / 2;
+        self.order.clear();
+        self.order.extend(0..pairs);
+        let w = &self.seg_weight;
+        self.order.sort_by(|&i, &j| {
+            let (mi, mj) = (w[2 * i].max(w[2 * i + 1]), w[2 * j].max(w[2 * j + 1]));
+            mj.total_cmp(&mi).then(i.cmp(&j))
+        });
+        let b = a.top_b.min(pairs);
+        let (mut sum, mut sq) = (0.0, 0.0);
+        for &p in &self.order[..b] {
+            for r in [self.seg_weight[2 * p], self.seg_weight[2 * p + 1]] {
+                sum += r;
+                sq += r * r;
+            }
+        }
+        let m = (2 * b) as f64;
+        let var = (sq / m - (sum / m) * (sum / m)).max(0.0);
+        let sd = if var.sqrt() > 1e-12 { var.sqrt() } else { 1.0 };
+        for &p in &self.order[b..] {
+            self.seg_weight[2 * p] = 0.0;
+            self.seg_weight[2 * p + 1] = 0.0;
+        }
+        let grad_norm = self.accumulate_gradient(a.step_size / (b as f64 * sd))?;
+        for (th, g) in self.theta.iter_mut().zip(&self.grad) {
+            *th += g;
+        }
+        Ok(grad_norm)
+    }
+
+    /// Iterates until a limit is reached, reporting to `observers` after each iteration and
+    /// writing checkpoints as `limits` asks (always one at the end when a path is given).
+    ///
+    /// # Errors
+    /// The first error of an iteration, an observer, or a checkpoint write. The last
+    /// checkpoint written stays intact.
+    pub fn run(
+        &mut self,
+        limits: &RunLimits,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<StopReason> {
+        let start = Instant::now();
+        let reason = loop {
+            if let Some(s) = limits.max_env_steps
+                && self.env_steps >= s
+            {
+                break StopReason::StepBudget;
+            }
+            if let Some(i) = limits.max_iterations
+                && self.iteration >= i
+            {
+                break StopReason::Iterations;
+            }
+            if limits.time_limit.is_some_and(|t| start.elapsed() >= t) {
+                break StopReason::TimeLimit;
+            }
+            if limits
+                .stop
+                .as_ref()
+                .is_some_and(|s| s.load(Ordering::SeqCst))
+            {
+                break StopReason::Requested;
+            }
+            let report = self.iterate()?;
+            let mut stop = false;
+            for o in observers.iter_mut() {
+                stop |= o.observe(&report)? == Control::Stop;
+            }
+            if let Some(p) = &limits.checkpoint_path
+                && limits.checkpoint_every > 0
+                && self.iteration % limits.checkpoint_every == 0
+            {
+                self.checkpoint().save(p)?;
+            }
+            if let (Some(t), Some(r)) = (limits.target_return, report.eval_return)
+                && r >= t
+            {
+                break StopReason::Target;
+            }
+            if stop {
+                break StopReason::Requested;
+            }
+        };
+        if let Some(p) = &limits.checkpoint_path {
+            self.checkpoint().save(p)?;
+        }
+        Ok(reason)
+    }
+}

@@ -1,0 +1,250 @@
+//! Engine behaviour on a tiny pure task: determinism across thread counts, resume, the ES limit,
+//! learning, and error reporting.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+use common::{Reach, lin};
+use zoac_core::mlp_critic::MlpCriticConfig;
+use zoac_core::{
+    Algorithm, Checkpoint, EsConfig, IterReport, RunLimits, Shaping, TrainConfig, Trainer,
+    ZoacConfig,
+};
+
+fn zoac_config(seed: u64) -> TrainConfig {
+    TrainConfig {
+        seed,
+        algorithm: Algorithm::Zoac(ZoacConfig {
+            workers: 3,
+            rollout_len: 7,
+            segments: 6,
+            sigma: 0.1,
+            critic: MlpCriticConfig {
+                hidden: vec![16, 16],
+                epochs: 2,
+                minibatches: 3,
+                ..MlpCriticConfig::default()
+            },
+            ..ZoacConfig::default()
+        }),
+        noise_table_size: 10_000,
+        eval_every: 2,
+        eval_episodes: 3,
+        ..TrainConfig::default()
+    }
+}
+
+fn factory() -> impl Fn() -> zoac_core::Result<Reach> + Send + Sync {
+    || Ok(Reach::new(40))
+}
+
+fn run_iters(config: &TrainConfig, threads: usize, iters: usize) -> (Vec<f64>, Vec<IterReport>) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut t = Trainer::new(config.clone(), factory(), lin()).unwrap();
+        let reports: Vec<IterReport> = (0..iters).map(|_| t.iterate().unwrap()).collect();
+        (t.theta().to_vec(), reports)
+    })
+}
+
+fn strip_times(mut r: Vec<IterReport>) -> Vec<IterReport> {
+    for x in &mut r {
+        x.wall_time_s = 0.0;
+        x.iter_time_s = 0.0;
+    }
+    r
+}
+
+#[test]
+fn bit_identical_on_1_2_and_8_threads() {
+    let c = zoac_config(11);
+    let (t1, r1) = run_iters(&c, 1, 6);
+    let (t2, r2) = run_iters(&c, 2, 6);
+    let (t8, r8) = run_iters(&c, 8, 6);
+    assert_eq!(t1, t2);
+    assert_eq!(t1, t8);
+    let r1 = strip_times(r1);
+    assert_eq!(r1, strip_times(r2));
+    assert_eq!(r1, strip_times(r8));
+    assert!(t1.iter().any(|&x| x != 0.0), "θ moved");
+    // Another seed gives another result.
+    let (t3, _) = run_iters(&zoac_config(12), 2, 6);
+    assert_ne!(t1, t3);
+}
+
+#[test]
+fn resumed_run_equals_uninterrupted() {
+    for config in [zoac_config(5), es_config(5, 0.005)] {
+        let mut full = Trainer::new(config.clone(), factory(), lin()).unwrap();
+        for _ in 0..6 {
+            full.iterate().unwrap();
+        }
+        let dir = std::env::temp_dir().join(format!(
+            "zoac-resume-{}-{}",
+            std::process::id(),
+            config.algorithm.name()
+        ));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("ckpt.json");
+        let mut first = Trainer::new(config.clone(), factory(), lin()).unwrap();
+        let limits = RunLimits {
+            max_iterations: Some(3),
+            checkpoint_path: Some(path.clone()),
+            ..RunLimits::default()
+        };
+        first.run(&limits, &mut []).unwrap();
+        drop(first);
+        let ck: Checkpoint<zoac_core::mlp_critic::MlpCritic> = Checkpoint::load(&path).unwrap();
+        // Running episodes were saved mid-way (episodes run across iteration boundaries).
+        assert!(ck.workers.iter().any(|w| !w.needs_reset) || config.algorithm.name() != "zoac");
+        let mut resumed = Trainer::resume(ck, factory(), lin()).unwrap();
+        for _ in 0..3 {
+            resumed.iterate().unwrap();
+        }
+        assert_eq!(resumed.theta(), full.theta());
+        assert_eq!(resumed.normalizer(), full.normalizer());
+        assert_eq!(resumed.critic(), full.critic());
+        assert_eq!(resumed.env_steps(), full.env_steps());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
+
+fn es_config(seed: u64, l2: f64) -> TrainConfig {
+    TrainConfig {
+        seed,
+        algorithm: Algorithm::Es(EsConfig {
+            workers: 3,
+            directions: 3,
+            sigma: 0.1,
+            l2,
+            ..EsConfig::default()
+        }),
+        noise_table_size: 10_000,
+        eval_every: 0,
+        ..TrainConfig::default()
+    }
+}
+
+#[test]
+fn zoac_with_episode_long_segments_and_no_critic_is_es() {
+    // §3.3: N = episode length and V ≡ 0 make ZOAC evaluate each perturbation by its whole
+    // episode's return: with γ = λ = 1, centered ranks and antithetic pairs it is ES.
+    let es = es_config(9, 0.0);
+    let Algorithm::Es(e) = &es.algorithm else {
+        unreachable!()
+    };
+    let zoac = TrainConfig {
+        algorithm: Algorithm::Zoac(ZoacConfig {
+            workers: 3,
+            rollout_len: 40,
+            segments: 2,
+            sigma: e.sigma,
+            gamma: 1.0,
+            lambda: 1.0,
+            actor: e.optimizer,
+            use_critic: false,
+            shaping: Shaping::CenteredRank,
+            antithetic: true,
+            ..ZoacConfig::default()
+        }),
+        ..es.clone()
+    };
+    let mut a = Trainer::new(es, factory(), lin()).unwrap();
+    let mut b = Trainer::new(zoac, factory(), lin()).unwrap();
+    for _ in 0..5 {
+        let ra = a.iterate().unwrap();
+        let rb = b.iterate().unwrap();
+        assert_eq!(ra.env_steps, rb.env_steps);
+        assert_eq!(ra.train_return, rb.train_return);
+        assert_eq!(a.theta(), b.theta());
+    }
+    assert!(a.theta().iter().any(|&x| x != 0.0));
+}
+
+#[test]
+fn zoac_improves_the_return() {
+    let mut c = zoac_config(3);
+    c.eval_every = 0;
+    c.eval_episodes = 10;
+    let mut t = Trainer::new(c, factory(), lin()).unwrap();
+    let before: f64 = t.evaluate().unwrap().iter().sum::<f64>() / 10.0;
+    for _ in 0..60 {
+        t.iterate().unwrap();
+    }
+    let after: f64 = t.evaluate().unwrap().iter().sum::<f64>() / 10.0;
+    // Max return is 40 (reward 1 at the target every step); the zero policy stays put.
+    assert!(after > before + 10.0, "before {before}, after {after}");
+}
+
+#[test]
+fn errors_are_reported_not_carried() {
+    // A size mismatch between policy and task.
+    let bad = Trainer::new(
+        zoac_config(1),
+        || Ok(Reach::new(10)),
+        common::Lin { w: vec![0.0; 6] },
+    );
+    assert!(bad.is_ok());
+    struct Wide;
+    let e = Trainer::new(zoac_config(1), || Ok(WideEnv(Reach::new(10))), lin())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("observation size"), "{e}");
+    let _ = Wide;
+    // A NaN reward in a rollout.
+    let mut t = Trainer::new(
+        zoac_config(1),
+        || {
+            let mut r = Reach::new(40);
+            r.nan_at = Some(3);
+            Ok(r)
+        },
+        lin(),
+    )
+    .unwrap();
+    let e = t.iterate().unwrap_err().to_string();
+    assert!(e.contains("non-finite reward"), "{e}");
+    // Invalid settings.
+    let mut c = zoac_config(1);
+    if let Algorithm::Zoac(z) = &mut c.algorithm {
+        z.sigma = -1.0;
+    }
+    let e = Trainer::new(c, factory(), lin()).err().unwrap().to_string();
+    assert!(e.contains("`sigma` = -1"), "{e}");
+    let mut c = zoac_config(1);
+    c.noise_table_size = 3;
+    let e = Trainer::new(c, factory(), lin()).err().unwrap().to_string();
+    assert!(e.contains("noise_table_size"), "{e}");
+}
+
+struct WideEnv(Reach);
+impl zoac_core::Env for WideEnv {
+    fn obs_dim(&self) -> usize {
+        4
+    }
+    fn act_dim(&self) -> usize {
+        2
+    }
+    fn action_space(&self) -> zoac_core::BoxSpace {
+        self.0.action_space()
+    }
+    fn observation_space(&self) -> zoac_core::BoxSpace {
+        zoac_core::BoxSpace::uniform(4, -1.0, 1.0)
+    }
+    fn max_episode_steps(&self) -> Option<usize> {
+        Some(10)
+    }
+    fn reset(&mut self, _: Option<u64>, _: &mut [f64]) -> zoac_core::Result<()> {
+        Ok(())
+    }
+    fn step(&mut self, _: &[f64], _: &mut [f64]) -> zoac_core::Result<zoac_core::Step> {
+        Ok(zoac_core::Step {
+            reward: 0.0,
+            terminated: true,
+            truncated: false,
+        })
+    }
+}
