@@ -77,8 +77,8 @@ impl SavedPolicy {
         Ok(saved)
     }
 
-    /// Checks that the record describes a valid policy: known format, a spec that builds for
-    /// the sizes, the right number of finite parameters, a valid normalizer of `obs_dim`
+    /// Checks that the record describes a valid policy: known format, valid action bounds of
+    /// `act_dim` coordinates, the right number of finite parameters, a valid normalizer of `obs_dim`
     /// coordinates.
     ///
     /// # Errors
@@ -92,6 +92,7 @@ impl SavedPolicy {
             ));
         }
         let d = self.spec.num_params(self.obs_dim, self.act_dim)?;
+        crate::util::check_bounds(&self.action_space, self.act_dim, false)?;
         check_len("params", d, self.params.len())?;
         check_finite("saved parameters", &self.params)?;
         check_len("normalizer mean", self.obs_dim, self.normalizer.dim())?;

@@ -1,0 +1,281 @@
+//! The `Parameterized` / `Policy` contract, checked for every kind: parameter round trips,
+//! refusal of wrong lengths and non-finite values, serde round trips that give identical
+//! actions, save/load validation.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use rand::{RngExt, SeedableRng};
+use zoac_core::normalizer::ObsNormalizer;
+use zoac_core::seed::ZRng;
+use zoac_core::{BoxSpace, Error, Parameterized, Policy};
+use zoac_policies::{PolicyError, PolicySpec, SavedPolicy};
+
+const OBS: usize = 11;
+const ACT: usize = 3;
+
+fn specs() -> Vec<PolicySpec> {
+    [
+        "linear",
+        "linear:bias",
+        "toeplitz",
+        "mlp:16,16",
+        "mlp:8,no-ln",
+        "quantized-mlp:16,16,bits=4",
+        "quantized-mlp:8,ternary",
+        "pid",
+        r#"{"kind":"pid","dt":0.05,"channels":[{"obs":[0,1],"weights":[1,-2],"setpoint":0.5},{"obs":[4]},{"obs":[10],"setpoint":-1}]}"#,
+        "decision-table",
+        r#"{"kind":"decision-table","inputs":[{"obs":3,"thresholds":[0.2,-0.4,1.0]},{"obs":7,"thresholds":[0.0]}],"learn_thresholds":true}"#,
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect()
+}
+
+fn bounds() -> BoxSpace {
+    BoxSpace {
+        low: vec![-1.0, -2.0, 0.0],
+        high: vec![1.0, 0.5, 3.0],
+    }
+}
+
+fn random_vec(rng: &mut ZRng, n: usize, scale: f64) -> Vec<f64> {
+    (0..n)
+        .map(|_| scale * (rng.random::<f64>() * 2.0 - 1.0))
+        .collect()
+}
+
+/// Actions along a fixed observation sequence (with a reset in the middle).
+fn trace(p: &mut dyn Policy, seed: u64) -> Vec<f64> {
+    let mut rng = ZRng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    let mut a = vec![0.0; p.act_dim()];
+    p.reset();
+    for t in 0..40 {
+        if t == 20 {
+            p.reset();
+        }
+        let s = random_vec(&mut rng, p.obs_dim(), 2.0);
+        p.act(&s, &mut a).unwrap();
+        assert!(a.iter().all(|x| x.is_finite()));
+        out.extend_from_slice(&a);
+    }
+    out
+}
+
+fn build(spec: &PolicySpec, seed: u64) -> Box<dyn Policy> {
+    spec.build(OBS, ACT, &bounds(), &mut ZRng::seed_from_u64(seed))
+        .unwrap()
+}
+
+#[test]
+fn params_round_trip() {
+    let mut rng = ZRng::seed_from_u64(1);
+    for spec in specs() {
+        let mut p = build(&spec, 2);
+        let d = p.num_params();
+        assert!(d > 0, "{}", spec.kind());
+        for _ in 0..20 {
+            let theta = random_vec(&mut rng, d, 5.0);
+            p.set_params(&theta).unwrap();
+            assert_eq!(p.params(), theta, "{}", spec.kind());
+            let mut out = vec![0.0; d];
+            p.params_into(&mut out).unwrap();
+            assert_eq!(out, theta);
+        }
+    }
+}
+
+#[test]
+fn refuses_wrong_lengths_and_non_finite() {
+    let mut rng = ZRng::seed_from_u64(3);
+    for spec in specs() {
+        let mut p = build(&spec, 4);
+        let d = p.num_params();
+        let theta = random_vec(&mut rng, d, 1.0);
+        p.set_params(&theta).unwrap();
+        for n in [0, d - 1, d + 1] {
+            let r = p.set_params(&vec![0.0; n]);
+            assert!(
+                matches!(r, Err(Error::LengthMismatch { expected, got, .. }) if expected == d && got == n)
+            );
+            assert!(matches!(
+                p.params_into(&mut vec![0.0; n]),
+                Err(Error::LengthMismatch { .. })
+            ));
+        }
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let i = rng.random_range(0..d);
+            let mut v = theta.clone();
+            v[i] = bad;
+            let r = p.set_params(&v);
+            assert!(
+                matches!(r, Err(Error::NonFinite { index, .. }) if index == i),
+                "{}: {r:?}",
+                spec.kind()
+            );
+        }
+        assert_eq!(p.params(), theta, "a refused set_params changes nothing");
+        let mut a = vec![0.0; ACT];
+        assert!(matches!(
+            p.act(&[0.0; OBS - 1], &mut a),
+            Err(Error::LengthMismatch { .. })
+        ));
+        assert!(matches!(
+            p.act(&[0.0; OBS], &mut [0.0; ACT + 1]),
+            Err(Error::LengthMismatch { .. })
+        ));
+        p.act(&[0.0; OBS], &mut a).unwrap();
+    }
+}
+
+#[test]
+fn bounded_kinds_stay_in_bounds() {
+    let b = bounds();
+    let mut rng = ZRng::seed_from_u64(5);
+    for spec in specs() {
+        if matches!(spec, PolicySpec::Linear(_) | PolicySpec::Toeplitz(_)) {
+            continue; // unclipped by design: the task clips
+        }
+        let mut p = build(&spec, 6);
+        let theta = random_vec(&mut rng, p.num_params(), 50.0);
+        p.set_params(&theta).unwrap();
+        let a = trace(&mut *p, 7);
+        for chunk in a.chunks(ACT) {
+            for ((x, lo), hi) in chunk.iter().zip(&b.low).zip(&b.high) {
+                assert!(
+                    *lo <= *x && *x <= *hi,
+                    "{}: {x} outside [{lo}, {hi}]",
+                    spec.kind()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn serde_round_trip_gives_identical_actions() {
+    let mut rng = ZRng::seed_from_u64(8);
+    for spec in specs() {
+        let mut p = build(&spec, 9);
+        let theta = random_vec(&mut rng, p.num_params(), 3.0);
+        p.set_params(&theta).unwrap();
+        let mut norm = ObsNormalizer::identity(OBS, true, 10.0);
+        norm.mean[2] = 0.25;
+        norm.std[4] = 3.0;
+        let saved = SavedPolicy::from_policy(spec.clone(), &*p, bounds(), norm).unwrap();
+        let json = serde_json::to_string(&saved).unwrap();
+        let back: SavedPolicy = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, saved);
+        let mut q = back.into_policy().unwrap();
+        assert_eq!(q.params(), theta);
+        assert_eq!(trace(&mut *q, 10), trace(&mut *p, 10), "{}", spec.kind());
+        // A clone acts the same too.
+        let mut c = p.clone();
+        assert_eq!(trace(&mut *c, 11), trace(&mut *p, 11));
+    }
+}
+
+#[test]
+fn save_and_load_files() {
+    let dir = std::env::temp_dir().join(format!("zoac-policies-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut rng = ZRng::seed_from_u64(12);
+    for (k, spec) in specs().into_iter().enumerate() {
+        let mut p = build(&spec, 13);
+        p.set_params(&random_vec(&mut rng, p.num_params(), 1.0))
+            .unwrap();
+        let norm = ObsNormalizer::identity(OBS, true, 5.0);
+        let saved = SavedPolicy::from_policy(spec, &*p, bounds(), norm).unwrap();
+        let path = dir.join(format!("p{k}.json"));
+        saved.save(&path).unwrap();
+        let loaded = SavedPolicy::load(&path).unwrap();
+        assert_eq!(loaded, saved);
+        // The normalized wrapper normalizes then acts.
+        let mut n = loaded.into_normalized().unwrap();
+        let raw: Vec<f64> = (0..OBS).map(|i| i as f64 * 3.0).collect();
+        let clipped: Vec<f64> = raw.iter().map(|x| x.min(5.0)).collect();
+        let (mut a, mut b) = ([0.0; ACT], [0.0; ACT]);
+        n.act(&raw, &mut a).unwrap();
+        p.reset();
+        p.act(&clipped, &mut b).unwrap();
+        assert_eq!(a, b);
+    }
+    // No temporary files are left behind.
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| n.ends_with(".json")), "{names:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn load_validates() {
+    let dir = std::env::temp_dir().join(format!("zoac-policies-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec: PolicySpec = "linear".parse().unwrap();
+    let p = build(&spec, 0);
+    let good = SavedPolicy::from_policy(
+        spec,
+        &*p,
+        bounds(),
+        ObsNormalizer::identity(OBS, true, 10.0),
+    )
+    .unwrap();
+    let write = |name: &str, v: &serde_json::Value| {
+        let path = dir.join(name);
+        std::fs::write(&path, serde_json::to_string(v).unwrap()).unwrap();
+        path
+    };
+    let base = serde_json::to_value(&good).unwrap();
+    let mut cases: Vec<(&str, serde_json::Value)> = Vec::new();
+    let mut v = base.clone();
+    v["params"].as_array_mut().unwrap().pop();
+    cases.push(("short-params", v));
+    let mut v = base.clone();
+    v["obs_dim"] = 12.into();
+    cases.push(("obs-dim", v));
+    let mut v = base.clone();
+    v["normalizer"]["std"][3] = (-1.0).into();
+    cases.push(("negative-std", v));
+    let mut v = base.clone();
+    v["normalizer"]["mean"].as_array_mut().unwrap().pop();
+    v["normalizer"]["std"].as_array_mut().unwrap().pop();
+    cases.push(("normalizer-dim", v));
+    let mut v = base.clone();
+    v["format"] = 99.into();
+    cases.push(("format", v));
+    let mut v = base.clone();
+    v["spec"]["kind"] = "spline".into();
+    cases.push(("kind", v));
+    let mut v = base.clone();
+    v["action_space"]["low"][0] = 5.0.into();
+    cases.push(("bounds", v));
+    for (name, v) in &cases {
+        let path = write(&format!("{name}.json"), v);
+        let r = SavedPolicy::load(&path);
+        assert!(
+            matches!(r, Err(PolicyError::Corrupt { .. })),
+            "{name}: {r:?}"
+        );
+        let msg = r.unwrap_err().to_string();
+        assert!(msg.contains(&path.display().to_string()), "{msg}");
+    }
+    let path = dir.join("garbage.json");
+    std::fs::write(&path, "{ not json").unwrap();
+    assert!(matches!(
+        SavedPolicy::load(&path),
+        Err(PolicyError::Corrupt { .. })
+    ));
+    let path = dir.join("nan.json");
+    let text = serde_json::to_string(&base).unwrap();
+    assert!(text.contains("\"params\":[0.0"));
+    let text = text.replacen("\"params\":[0.0", "\"params\":[1e999", 1);
+    std::fs::write(&path, text).unwrap();
+    assert!(SavedPolicy::load(&path).is_err());
+    assert!(matches!(
+        SavedPolicy::load(dir.join("missing.json")),
+        Err(PolicyError::Io { .. })
+    ));
+    std::fs::remove_dir_all(&dir).ok();
+}
