@@ -82,7 +82,7 @@ pub(crate) fn dense(w: &[f64], b: Option<&[f64]>, x: &[f64], out: &mut [f64]) {
         out.iter_mut().for_each(|o| *o = 0.0);
     } else {
         for (o, row) in out.iter_mut().zip(w.chunks_exact(n)) {
-            *o = row.iter().zip(x).map(|(a, b)| a * b).sum();
+            *o = dot(row, x);
         }
     }
     if let Some(b) = b {
@@ -90,6 +90,26 @@ pub(crate) fn dense(w: &[f64], b: Option<&[f64]>, x: &[f64], out: &mut [f64]) {
             *o += bi;
         }
     }
+}
+
+/// Dot product with four independent accumulators (so the adds pipeline and vectorize).
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let ca = a.chunks_exact(4);
+    let cb = b.chunks_exact(4);
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Epsilon in the LayerNorm denominator (PyTorch's default).
