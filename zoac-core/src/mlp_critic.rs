@@ -1,0 +1,1442 @@
+//! The default critic: a multilayer perceptron `V_w(s)` with tanh hidden layers and a linear
+//! scalar output, fitted with [`Adam`] on minibatches of ½(V − Ĝ)².
+//!
+//! The paper (Lei et al., Section 4 and Table 2) uses a (256, 256) tanh critic trained with
+//! Adam at learning rate 3e-4 for `M` epochs of `L` minibatches per iteration; these are the
+//! defaults of [`MlpCriticConfig`].
+//!
+//! # Layout
+//!
+//! A batch is held with **samples as columns**: the row-major `rows × obs_dim` observation
+//! batch of the [`Critic`] contract is, read column-major, exactly the `obs_dim × rows`
+//! matrix `X`. Each layer stores `W` (`fan_out × fan_in`, column-major) followed by `b`
+//! (`fan_out`) in one flat parameter vector, so a single [`Adam`] steps all of them. The
+//! forward pass is `Z = W A + b 1ᵀ`, `A' = tanh(Z)`; the back-propagation products `δ Aᵀ` and
+//! `Wᵀ δ` are expressed as nalgebra `gemm` calls on zero-copy strided (transposed) views, so
+//! every large product goes through nalgebra's `matrixmultiply` kernel. The scalar output
+//! layer is done by hand (dot products and axpys).
+//!
+//! # Initialisation
+//!
+//! As PyTorch's `nn.Linear` default: every weight and bias of a layer is drawn from
+//! `U(−1/√fan_in, 1/√fan_in)`, in f64 from the caller's [`ZRng`], then rounded to `T`.
+//! Draw order: layer by layer from the input; within a layer the weights in storage
+//! (column-major) order, then the biases.
+//!
+//! # Scratch
+//!
+//! All buffers of the forward and backward passes are owned by the critic, are not
+//! serialized, and are rebuilt lazily: they grow only when a larger batch arrives, so after
+//! warm-up neither [`Critic::values`] nor [`Critic::fit`] allocates. Equality and
+//! serialization see only the configuration, the weights and the Adam state.
+
+use crate::critic::{Critic, FitReport};
+use crate::error::{Error, Result, check_finite, check_len};
+use crate::optim::{Adam, AdamConfig};
+use crate::seed::ZRng;
+use nalgebra::{DMatrixView, DMatrixViewMut, RealField};
+use num_traits::Float;
+use rand::RngExt;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Largest hidden-layer width accepted by [`MlpCriticConfig::validate`].
+pub const MAX_HIDDEN_WIDTH: usize = 1 << 16;
+
+/// Samples per forward pass in [`Critic::values`] (larger batches are processed in chunks, so
+/// the scratch stays small).
+const VALUES_CHUNK: usize = 512;
+
+/// The floating-point types the critic computes in: `f32` (the default, for speed) and `f64`.
+///
+/// The trait is sealed: the fast matrix products rely on nalgebra dispatching exactly these two
+/// types to `matrixmultiply`.
+pub trait CriticScalar:
+    RealField + Float + Copy + Serialize + DeserializeOwned + Send + Sync + sealed::Sealed + 'static
+{
+    /// `x` rounded to `Self`.
+    fn of_f64(x: f64) -> Self;
+    /// `self` as `f64` (exact).
+    fn as_f64(self) -> f64;
+    /// The hidden-layer activation `tanh(self)`.
+    fn tanh_act(self) -> Self;
+}
+
+mod sealed {
+    /// Only `f32` and `f64`.
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+impl CriticScalar for f32 {
+    #[inline]
+    fn of_f64(x: f64) -> Self {
+        x as f32
+    }
+    #[inline]
+    fn as_f64(self) -> f64 {
+        f64::from(self)
+    }
+    #[inline]
+    fn tanh_act(self) -> Self {
+        f32::tanh(self)
+    }
+}
+
+impl CriticScalar for f64 {
+    #[inline]
+    fn of_f64(x: f64) -> Self {
+        x
+    }
+    #[inline]
+    fn as_f64(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn tanh_act(self) -> Self {
+        f64::tanh(self)
+    }
+}
+
+/// Configuration of [`MlpCritic`] (the `[critic]` section of a run config).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MlpCriticConfig {
+    /// Hidden-layer widths, input side first (tanh units). Empty gives a linear critic.
+    pub hidden: Vec<usize>,
+    /// The critic's Adam optimizer.
+    pub adam: AdamConfig,
+    /// `M`: passes over the data per [`Critic::fit`] call.
+    pub epochs: usize,
+    /// `L`: minibatches per epoch; the batch size is `ceil(rows / L)`.
+    pub minibatches: usize,
+}
+
+impl Default for MlpCriticConfig {
+    /// The paper's critic: (256, 256) tanh, Adam lr 3e-4, `M = 3`, `L = 4`.
+    fn default() -> Self {
+        MlpCriticConfig {
+            hidden: vec![256, 256],
+            adam: AdamConfig::with_lr(3e-4),
+            epochs: 3,
+            minibatches: 4,
+        }
+    }
+}
+
+impl MlpCriticConfig {
+    /// Checks every field; errors name it as `critic.hidden`, `critic.adam.lr`,
+    /// `critic.epochs`, `critic.minibatches`, ….
+    ///
+    /// # Errors
+    /// [`Error::InvalidConfig`] for a hidden width outside `1..=`[`MAX_HIDDEN_WIDTH`], an invalid
+    /// Adam setting, or zero epochs or minibatches.
+    pub fn validate(&self) -> Result<()> {
+        if self.hidden.iter().any(|&h| h == 0 || h > MAX_HIDDEN_WIDTH) {
+            return Err(Error::invalid(
+                "critic.hidden",
+                format!("{:?}", self.hidden),
+                "every width must be between 1 and 65536",
+            ));
+        }
+        self.adam.validate("critic.adam")?;
+        if self.epochs == 0 {
+            return Err(Error::invalid(
+                "critic.epochs",
+                self.epochs,
+                "must be at least 1",
+            ));
+        }
+        if self.minibatches == 0 {
+            return Err(Error::invalid(
+                "critic.minibatches",
+                self.minibatches,
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One affine layer's shape and where its parameters live in the flat vector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Layer {
+    fan_in: usize,
+    fan_out: usize,
+    /// Offset of `W` (`fan_out × fan_in`, column-major); `b` follows it.
+    w: usize,
+}
+
+impl Layer {
+    fn w_len(&self) -> usize {
+        self.fan_in * self.fan_out
+    }
+    /// Length of `W` and `b` together.
+    fn len(&self) -> usize {
+        self.w_len() + self.fan_out
+    }
+}
+
+/// The layers for `obs_dim` inputs, `hidden` tanh layers and one output, and the total
+/// parameter count; `None` on arithmetic overflow.
+fn layout(obs_dim: usize, hidden: &[usize]) -> Option<(Vec<Layer>, usize)> {
+    let mut layers = Vec::with_capacity(hidden.len() + 1);
+    let mut fan_in = obs_dim;
+    let mut off = 0usize;
+    for &fan_out in hidden.iter().chain(std::iter::once(&1)) {
+        let len = fan_in.checked_mul(fan_out)?.checked_add(fan_out)?;
+        layers.push(Layer {
+            fan_in,
+            fan_out,
+            w: off,
+        });
+        off = off.checked_add(len)?;
+        fan_in = fan_out;
+    }
+    Some((layers, off))
+}
+
+/// Buffers of the forward and backward passes (never serialized, always "equal").
+struct Scratch<T> {
+    /// Sample columns the buffers can hold.
+    cap: usize,
+    /// The input batch, `obs_dim × cap`.
+    x: Vec<T>,
+    /// Hidden activations `tanh(Z)`, one `fan_out × cap` buffer per hidden layer.
+    acts: Vec<Vec<T>>,
+    /// The output row `V`, `cap`.
+    out: Vec<T>,
+    /// Two back-propagated error buffers, `max(width) × cap` each.
+    delta: [Vec<T>; 2],
+    /// The minibatch targets.
+    targets: Vec<f64>,
+    /// The loss gradient, same layout as the parameters.
+    grad: Vec<T>,
+    /// Row permutation for shuffling.
+    perm: Vec<usize>,
+}
+
+impl<T> Clone for Scratch<T> {
+    /// A clone starts with empty scratch (rebuilt on first use).
+    fn clone(&self) -> Self {
+        Scratch::default()
+    }
+}
+
+impl<T> Default for Scratch<T> {
+    fn default() -> Self {
+        Scratch {
+            cap: 0,
+            x: Vec::new(),
+            acts: Vec::new(),
+            out: Vec::new(),
+            delta: [Vec::new(), Vec::new()],
+            targets: Vec::new(),
+            grad: Vec::new(),
+            perm: Vec::new(),
+        }
+    }
+}
+
+impl<T> PartialEq for Scratch<T> {
+    /// Scratch contents never matter for equality.
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl<T> fmt::Debug for Scratch<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Scratch")
+            .field("cap", &self.cap)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<T: CriticScalar> Scratch<T> {
+    /// Makes room for `cols` samples (allocates only if `cols` exceeds the capacity or the
+    /// buffers were never built) and sizes the gradient.
+    fn ensure(&mut self, layers: &[Layer], obs_dim: usize, num_params: usize, cols: usize) {
+        let hidden = layers.len().saturating_sub(1);
+        if self.acts.len() != hidden || cols > self.cap {
+            let cap = cols.max(self.cap);
+            let width = layers.iter().map(|l| l.fan_out).max().unwrap_or(1);
+            self.x.resize(obs_dim * cap, T::zero());
+            self.acts.resize_with(hidden, Vec::new);
+            for (a, l) in self.acts.iter_mut().zip(layers) {
+                a.resize(l.fan_out * cap, T::zero());
+            }
+            self.out.resize(cap, T::zero());
+            for d in &mut self.delta {
+                d.resize(width * cap, T::zero());
+            }
+            self.targets.resize(cap, 0.0);
+            self.cap = cap;
+        }
+        if self.grad.len() != num_params {
+            self.grad.resize(num_params, T::zero());
+        }
+    }
+}
+
+/// The error for a broken internal size invariant (not reachable through the public API).
+fn scratch_error(expected: usize, got: usize) -> Error {
+    Error::LengthMismatch {
+        name: "critic scratch",
+        expected,
+        got,
+    }
+}
+
+fn sub<T>(v: &[T], start: usize, len: usize) -> Result<&[T]> {
+    v.get(start..start + len)
+        .ok_or_else(|| scratch_error(start + len, v.len()))
+}
+
+fn sub_mut<T>(v: &mut [T], start: usize, len: usize) -> Result<&mut [T]> {
+    let got = v.len();
+    v.get_mut(start..start + len)
+        .ok_or_else(|| scratch_error(start + len, got))
+}
+
+/// A read-only strided matrix operand: element `(i, j)` is `data[i * rs + j * cs]`.
+#[derive(Clone, Copy)]
+struct Op<'a, T> {
+    data: &'a [T],
+    rows: usize,
+    cols: usize,
+    rs: usize,
+    cs: usize,
+}
+
+impl<'a, T> Op<'a, T> {
+    /// A contiguous column-major `rows × cols` matrix.
+    fn col_major(data: &'a [T], rows: usize, cols: usize) -> Self {
+        Op {
+            data,
+            rows,
+            cols,
+            rs: 1,
+            cs: rows,
+        }
+    }
+
+    /// The transpose (a zero-copy view).
+    fn t(self) -> Self {
+        Op {
+            data: self.data,
+            rows: self.cols,
+            cols: self.rows,
+            rs: self.cs,
+            cs: self.rs,
+        }
+    }
+
+    /// Whether `data` covers every element.
+    fn fits(&self) -> bool {
+        self.rows == 0
+            || self.cols == 0
+            || (self.rows - 1) * self.rs + (self.cols - 1) * self.cs < self.data.len()
+    }
+}
+
+/// Below this size in any dimension nalgebra's `gemm` does not use `matrixmultiply` (and its
+/// fallback mishandles strided operands), so such products take the plain loop instead.
+const SMALL_DIM: usize = 5;
+
+/// `c = a · b` with `c` contiguous column-major.
+///
+/// When every dimension exceeds [`SMALL_DIM`] this is nalgebra's `gemm`, which for `f32` and
+/// `f64` (the only [`CriticScalar`]s) hands the strided operands to `matrixmultiply`'s packed
+/// kernels, so transposed views cost nothing. Otherwise (a thin product, e.g. a first layer
+/// with ≤ 5 inputs) a plain triple loop.
+fn matmul<T: CriticScalar>(c: &mut [T], a: Op<'_, T>, b: Op<'_, T>) -> Result<()> {
+    let (m, k, n) = (a.rows, a.cols, b.cols);
+    if b.rows != k || !a.fits() || !b.fits() {
+        return Err(scratch_error(k, b.rows));
+    }
+    check_len("critic scratch", m * n, c.len())?;
+    if m > SMALL_DIM && n > SMALL_DIM && k > SMALL_DIM {
+        let av = DMatrixView::from_slice_with_strides(a.data, m, k, a.rs, a.cs);
+        let bv = DMatrixView::from_slice_with_strides(b.data, k, n, b.rs, b.cs);
+        DMatrixViewMut::from_slice(c, m, n).gemm(T::one(), &av, &bv, T::zero());
+    } else {
+        let at = |i: usize, p: usize| {
+            a.data
+                .get(i * a.rs + p * a.cs)
+                .copied()
+                .unwrap_or(T::zero())
+        };
+        let bt = |p: usize, j: usize| {
+            b.data
+                .get(p * b.rs + j * b.cs)
+                .copied()
+                .unwrap_or(T::zero())
+        };
+        for (j, col) in c.chunks_exact_mut(m.max(1)).enumerate() {
+            for (i, out) in col.iter_mut().enumerate() {
+                let mut s = T::zero();
+                for p in 0..k {
+                    s += at(i, p) * bt(p, j);
+                }
+                *out = s;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `Σ aᵢ bᵢ` with eight independent accumulators (vectorizes; fixed summation order).
+#[inline]
+fn dot<T: CriticScalar>(a: &[T], b: &[T]) -> T {
+    let mut acc = [T::zero(); 8];
+    let ca = a.chunks_exact(8);
+    let cb = b.chunks_exact(8);
+    let mut tail = T::zero();
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        tail += *x * *y;
+    }
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
+/// Forward pass over the first `n` columns of `x`; fills the hidden activations and `out`.
+fn forward<T: CriticScalar>(
+    layers: &[Layer],
+    params: &[T],
+    x: &[T],
+    acts: &mut [Vec<T>],
+    out: &mut [T],
+    n: usize,
+) -> Result<()> {
+    let Some((last, hidden)) = layers.split_last() else {
+        return Err(scratch_error(1, 0));
+    };
+    for (l, layer) in hidden.iter().enumerate() {
+        let (done, rest) = acts.split_at_mut(l);
+        let a_in = match done.last() {
+            Some(a) => sub(a, 0, layer.fan_in * n)?,
+            None => sub(x, 0, layer.fan_in * n)?,
+        };
+        let a_out = sub_mut(
+            rest.first_mut().ok_or_else(|| scratch_error(l + 1, l))?,
+            0,
+            layer.fan_out * n,
+        )?;
+        let w = sub(params, layer.w, layer.w_len())?;
+        let b = sub(params, layer.w + layer.w_len(), layer.fan_out)?;
+        matmul(
+            a_out,
+            Op::col_major(w, layer.fan_out, layer.fan_in),
+            Op::col_major(a_in, layer.fan_in, n),
+        )?;
+        for col in a_out.chunks_exact_mut(layer.fan_out) {
+            for (z, &bi) in col.iter_mut().zip(b) {
+                *z = (*z + bi).tanh_act();
+            }
+        }
+    }
+    let a_in = match acts.get(hidden.len().wrapping_sub(1)) {
+        Some(a) if !hidden.is_empty() => sub(a, 0, last.fan_in * n)?,
+        _ => sub(x, 0, last.fan_in * n)?,
+    };
+    let w = sub(params, last.w, last.fan_in)?;
+    let b = *params
+        .get(last.w + last.fan_in)
+        .ok_or_else(|| scratch_error(last.w + last.fan_in + 1, params.len()))?;
+    for (o, col) in sub_mut(out, 0, n)?
+        .iter_mut()
+        .zip(a_in.chunks_exact(last.fan_in))
+    {
+        *o = dot(w, col) + b;
+    }
+    Ok(())
+}
+
+/// Backward pass for the first `n` columns, given `∂loss/∂V` in `delta[0][..n]`: writes the
+/// full parameter gradient into `grad`. Overwrites both `delta` buffers.
+fn backward<T: CriticScalar>(
+    layers: &[Layer],
+    params: &[T],
+    x: &[T],
+    acts: &[Vec<T>],
+    delta: &mut [Vec<T>; 2],
+    grad: &mut [T],
+    n: usize,
+) -> Result<()> {
+    let Some((last, hidden)) = layers.split_last() else {
+        return Err(scratch_error(1, 0));
+    };
+    let input_of = |l: usize, len: usize| -> Result<&[T]> {
+        if l == 0 {
+            sub(x, 0, len)
+        } else {
+            sub(
+                acts.get(l - 1)
+                    .ok_or_else(|| scratch_error(l, acts.len()))?,
+                0,
+                len,
+            )
+        }
+    };
+    let [d_cur, d_next] = delta;
+    // Output layer: V = w·a + b.
+    {
+        let a_in = input_of(hidden.len(), last.fan_in * n)?;
+        let dv = sub(d_cur, 0, n)?;
+        let block = sub_mut(grad, last.w, last.len())?;
+        let (gw, gb) = block.split_at_mut(last.fan_in);
+        gw.iter_mut().for_each(|g| *g = T::zero());
+        let mut db = T::zero();
+        for (&d, col) in dv.iter().zip(a_in.chunks_exact(last.fan_in)) {
+            for (g, &a) in gw.iter_mut().zip(col) {
+                *g += d * a;
+            }
+            db += d;
+        }
+        if let Some(g) = gb.first_mut() {
+            *g = db;
+        }
+        if !hidden.is_empty() {
+            // δ for the last hidden layer: w dV ⊙ (1 − a²).
+            let w = sub(params, last.w, last.fan_in)?;
+            let dn = sub_mut(d_next, 0, last.fan_in * n)?;
+            for ((dcol, acol), &d) in dn
+                .chunks_exact_mut(last.fan_in)
+                .zip(a_in.chunks_exact(last.fan_in))
+                .zip(dv)
+            {
+                for ((o, &a), &wi) in dcol.iter_mut().zip(acol).zip(w) {
+                    *o = wi * d * (T::one() - a * a);
+                }
+            }
+            std::mem::swap(d_cur, d_next);
+        }
+    }
+    // Hidden layers, last to first; δ_l is in d_cur.
+    for (l, layer) in hidden.iter().enumerate().rev() {
+        let (fi, fo) = (layer.fan_in, layer.fan_out);
+        let a_in = input_of(l, fi * n)?;
+        let d = sub(d_cur, 0, fo * n)?;
+        let block = sub_mut(grad, layer.w, layer.len())?;
+        let (gw, gb) = block.split_at_mut(layer.w_len());
+        // ∂W = δ Aᵀ, with Aᵀ a strided view of the fan_in × n activations.
+        matmul(gw, Op::col_major(d, fo, n), Op::col_major(a_in, fi, n).t())?;
+        gb.iter_mut().for_each(|g| *g = T::zero());
+        for col in d.chunks_exact(fo) {
+            for (g, &di) in gb.iter_mut().zip(col) {
+                *g += di;
+            }
+        }
+        if l > 0 {
+            let w = sub(params, layer.w, layer.w_len())?;
+            let dn = sub_mut(d_next, 0, fi * n)?;
+            // Wᵀ δ, with Wᵀ a strided view of the fan_out × fan_in weights.
+            matmul(dn, Op::col_major(w, fo, fi).t(), Op::col_major(d, fo, n))?;
+            for (o, &a) in dn.iter_mut().zip(a_in) {
+                *o *= T::one() - a * a;
+            }
+            std::mem::swap(d_cur, d_next);
+        }
+    }
+    Ok(())
+}
+
+/// The default critic: an MLP with tanh hidden layers and a linear scalar output.
+///
+/// Generic over the compute type: `f32` (default, fast) or `f64`. See the
+/// [module documentation](self) for the layout, the initialisation and the scratch policy.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(
+    try_from = "MlpCriticState<T>",
+    bound(serialize = "T: Serialize", deserialize = "T: CriticScalar")
+)]
+pub struct MlpCritic<T = f32> {
+    config: MlpCriticConfig,
+    obs_dim: usize,
+    params: Vec<T>,
+    adam: Adam<T>,
+    #[serde(skip)]
+    layers: Vec<Layer>,
+    #[serde(skip)]
+    scratch: Scratch<T>,
+}
+
+/// The serialized form of [`MlpCritic`], checked on the way in.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, bound = "T: CriticScalar")]
+struct MlpCriticState<T> {
+    config: MlpCriticConfig,
+    obs_dim: usize,
+    params: Vec<T>,
+    adam: Adam<T>,
+}
+
+impl<T: CriticScalar> TryFrom<MlpCriticState<T>> for MlpCritic<T> {
+    type Error = Error;
+
+    fn try_from(s: MlpCriticState<T>) -> Result<Self> {
+        s.config.validate()?;
+        let (layers, num) = checked_layout(s.obs_dim, &s.config.hidden)?;
+        check_len("critic params", num, s.params.len())?;
+        check_len("critic adam state", num, s.adam.dim())?;
+        if *s.adam.config() != s.config.adam {
+            return Err(Error::invalid(
+                "critic.adam",
+                format!("{:?}", s.config.adam),
+                "does not match the saved optimizer state",
+            ));
+        }
+        if let Some(index) = s.params.iter().position(|p| !Float::is_finite(*p)) {
+            let value = s.params.get(index).map_or(f64::NAN, |p| p.as_f64());
+            return Err(Error::NonFinite {
+                what: "critic weights",
+                index,
+                value,
+            });
+        }
+        Ok(MlpCritic {
+            config: s.config,
+            obs_dim: s.obs_dim,
+            params: s.params,
+            adam: s.adam,
+            layers,
+            scratch: Scratch::default(),
+        })
+    }
+}
+
+fn checked_layout(obs_dim: usize, hidden: &[usize]) -> Result<(Vec<Layer>, usize)> {
+    if obs_dim == 0 {
+        return Err(Error::invalid(
+            "critic obs_dim",
+            obs_dim,
+            "must be at least 1",
+        ));
+    }
+    layout(obs_dim, hidden)
+        .ok_or_else(|| Error::invalid("critic.hidden", format!("{hidden:?}"), "too many weights"))
+}
+
+impl<T: CriticScalar> MlpCritic<T> {
+    /// A freshly initialised critic over `obs_dim` inputs (PyTorch `nn.Linear` default init:
+    /// weights and biases `U(−1/√fan_in, 1/√fan_in)`, drawn from `rng`).
+    ///
+    /// # Errors
+    /// An invalid `config` or `obs_dim == 0`.
+    pub fn new(obs_dim: usize, config: &MlpCriticConfig, rng: &mut ZRng) -> Result<Self> {
+        config.validate()?;
+        let (layers, num) = checked_layout(obs_dim, &config.hidden)?;
+        let mut params = Vec::with_capacity(num);
+        for layer in &layers {
+            // fan_in ≥ 1, so the bound is finite and positive.
+            let bound = 1.0 / (layer.fan_in as f64).sqrt();
+            for _ in 0..layer.len() {
+                params.push(T::of_f64(rng.random_range(-bound..bound)));
+            }
+        }
+        let adam = Adam::new(num, config.adam)?;
+        Ok(MlpCritic {
+            config: config.clone(),
+            obs_dim,
+            params,
+            adam,
+            layers,
+            scratch: Scratch::default(),
+        })
+    }
+
+    /// The configuration it was built with.
+    pub fn config(&self) -> &MlpCriticConfig {
+        &self.config
+    }
+
+    /// Total number of weights and biases.
+    pub fn num_weights(&self) -> usize {
+        self.params.len()
+    }
+
+    /// The flat parameters: per layer from the input, `W` (`fan_out × fan_in`, column-major)
+    /// then `b`.
+    pub fn params(&self) -> &[T] {
+        &self.params
+    }
+
+    /// The optimizer state.
+    pub fn adam(&self) -> &Adam<T> {
+        &self.adam
+    }
+
+    /// Floating-point operations of one sample's forward pass: `2 · Σ fan_in · fan_out` for
+    /// the products plus `Σ fan_out` bias additions (tanh not counted). For the perf model.
+    pub fn flops_per_sample_forward(&self) -> f64 {
+        self.layers
+            .iter()
+            .map(|l| (2 * l.fan_in * l.fan_out + l.fan_out) as f64)
+            .sum()
+    }
+
+    /// Matrix-product flops of one sample's forward **and** backward pass in [`Critic::fit`]:
+    /// the forward products, the weight gradients `δ Aᵀ`, and the propagated errors `Wᵀ δ`
+    /// (not needed into the input layer). Element-wise work and Adam are not counted.
+    pub fn flops_per_sample_fit(&self) -> f64 {
+        let prod: f64 = self
+            .layers
+            .iter()
+            .map(|l| (2 * l.fan_in * l.fan_out) as f64)
+            .sum();
+        let first = self
+            .layers
+            .first()
+            .map_or(0.0, |l| (2 * l.fan_in * l.fan_out) as f64);
+        3.0 * prod - first
+    }
+
+    /// Rebuilds the derived layer table if it is missing (never after `new`/deserialize).
+    fn ensure_scratch(&mut self, cols: usize) -> Result<()> {
+        if self.layers.is_empty() {
+            self.layers = checked_layout(self.obs_dim, &self.config.hidden)?.0;
+        }
+        self.scratch
+            .ensure(&self.layers, self.obs_dim, self.params.len(), cols);
+        Ok(())
+    }
+
+    /// Loads the rows `idx` of `obs`/`targets`, runs forward and backward, and leaves the
+    /// gradient of mean ½(V − Ĝ)² in the scratch. Returns that loss.
+    fn minibatch_grad(&mut self, obs: &[f64], targets: &[f64], idx: &[usize]) -> Result<f64> {
+        let n = idx.len();
+        let d = self.obs_dim;
+        let Scratch {
+            x,
+            acts,
+            out,
+            delta,
+            targets: tb,
+            grad,
+            ..
+        } = &mut self.scratch;
+        let xs = sub_mut(x, 0, d * n)?;
+        let ts = sub_mut(tb, 0, n)?;
+        for ((col, t), &i) in xs.chunks_exact_mut(d).zip(ts.iter_mut()).zip(idx) {
+            let row = sub(obs, i * d, d)?;
+            for (c, &o) in col.iter_mut().zip(row) {
+                *c = T::of_f64(o);
+            }
+            *t = *targets
+                .get(i)
+                .ok_or_else(|| scratch_error(i + 1, targets.len()))?;
+        }
+        forward(&self.layers, &self.params, x, acts, out, n)?;
+        let inv_n = 1.0 / n as f64;
+        let mut loss = 0.0;
+        let [d0, _] = &mut *delta;
+        for ((dv, &v), &t) in sub_mut(d0, 0, n)?
+            .iter_mut()
+            .zip(sub(out, 0, n)?)
+            .zip(ts.iter())
+        {
+            let r = v.as_f64() - t;
+            loss += 0.5 * r * r;
+            *dv = T::of_f64(r * inv_n);
+        }
+        let loss = loss * inv_n;
+        if !loss.is_finite() {
+            return Err(Error::NonFinite {
+                what: "critic loss",
+                index: 0,
+                value: loss,
+            });
+        }
+        backward(&self.layers, &self.params, x, acts, delta, grad, n)?;
+        Ok(loss)
+    }
+}
+
+impl<T: CriticScalar> Critic for MlpCritic<T> {
+    fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    fn values(&mut self, obs: &[f64], out: &mut [f64]) -> Result<()> {
+        let d = self.obs_dim;
+        let rows = out.len();
+        check_len("obs", rows.saturating_mul(d), obs.len())?;
+        check_finite("observation", obs)?;
+        let chunk = VALUES_CHUNK.max(self.scratch.cap);
+        self.ensure_scratch(rows.min(chunk))?;
+        let Scratch {
+            x, acts, out: v, ..
+        } = &mut self.scratch;
+        let mut base = 0;
+        for (oc, outc) in obs.chunks(chunk * d.max(1)).zip(out.chunks_mut(chunk)) {
+            let n = outc.len();
+            for (xi, &o) in sub_mut(x, 0, d * n)?.iter_mut().zip(oc) {
+                *xi = T::of_f64(o);
+            }
+            forward(&self.layers, &self.params, x, acts, v, n)?;
+            for (k, (o, &vi)) in outc.iter_mut().zip(sub(v, 0, n)?).enumerate() {
+                let value = vi.as_f64();
+                if !value.is_finite() {
+                    return Err(Error::NonFinite {
+                        what: "critic value",
+                        index: base + k,
+                        value,
+                    });
+                }
+                *o = value;
+            }
+            base += n;
+        }
+        Ok(())
+    }
+
+    fn fit(&mut self, obs: &[f64], targets: &[f64], rng: &mut ZRng) -> Result<FitReport> {
+        let rows = targets.len();
+        check_len("obs", rows.saturating_mul(self.obs_dim), obs.len())?;
+        check_finite("observation", obs)?;
+        check_finite("critic target", targets)?;
+        if rows == 0 {
+            return Ok(FitReport::default());
+        }
+        let batch = rows.div_ceil(self.config.minibatches);
+        self.ensure_scratch(batch)?;
+        let mut perm = std::mem::take(&mut self.scratch.perm);
+        perm.clear();
+        perm.extend(0..rows);
+        let result = self.fit_epochs(obs, targets, rng, &mut perm, batch);
+        self.scratch.perm = perm;
+        result
+    }
+}
+
+impl<T: CriticScalar> MlpCritic<T> {
+    fn fit_epochs(
+        &mut self,
+        obs: &[f64],
+        targets: &[f64],
+        rng: &mut ZRng,
+        perm: &mut [usize],
+        batch: usize,
+    ) -> Result<FitReport> {
+        let mut steps = 0usize;
+        let mut last_loss = 0.0;
+        for _ in 0..self.config.epochs {
+            // Fisher–Yates.
+            for i in (1..perm.len()).rev() {
+                let j = rng.random_range(0..=i);
+                perm.swap(i, j);
+            }
+            let mut sum = 0.0;
+            let mut count = 0usize;
+            for idx in perm.chunks(batch) {
+                let loss = self.minibatch_grad(obs, targets, idx)?;
+                self.adam.step(&mut self.params, &self.scratch.grad)?;
+                if let Some(index) = self.params.iter().position(|p| !Float::is_finite(*p)) {
+                    let value = self.params.get(index).map_or(f64::NAN, |p| p.as_f64());
+                    return Err(Error::NonFinite {
+                        what: "critic weights",
+                        index,
+                        value,
+                    });
+                }
+                sum += loss;
+                count += 1;
+                steps += 1;
+            }
+            last_loss = sum / count.max(1) as f64;
+        }
+        Ok(FitReport {
+            loss: last_loss,
+            steps,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn rng(seed: u64) -> ZRng {
+        ZRng::seed_from_u64(seed)
+    }
+
+    fn small_config(hidden: Vec<usize>) -> MlpCriticConfig {
+        MlpCriticConfig {
+            hidden,
+            ..MlpCriticConfig::default()
+        }
+    }
+
+    /// Uniform data in [-1, 1]^d with a smooth target.
+    fn data(rows: usize, d: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut r = rng(seed);
+        let obs: Vec<f64> = (0..rows * d).map(|_| r.random_range(-1.0..1.0)).collect();
+        let targets = obs
+            .chunks(d)
+            .map(|s| (2.0 * s[0]).sin() + 0.5 * s[d - 1] * s[d - 1] - 0.3 * s[0] * s[d - 1])
+            .collect();
+        (obs, targets)
+    }
+
+    fn loss_of<T: CriticScalar>(c: &mut MlpCritic<T>, obs: &[f64], targets: &[f64]) -> f64 {
+        let mut v = vec![0.0; targets.len()];
+        c.values(obs, &mut v).unwrap();
+        v.iter()
+            .zip(targets)
+            .map(|(v, t)| 0.5 * (v - t) * (v - t))
+            .sum::<f64>()
+            / targets.len() as f64
+    }
+
+    #[test]
+    fn finite_difference_gradient_every_layer() {
+        // Thin layers (the plain-loop products) ...
+        fd_check(3, vec![4, 5], 7);
+        // ... and every product large enough for matrixmultiply with transposed views.
+        fd_check(7, vec![8, 9], 10);
+    }
+
+    fn fd_check(d: usize, hidden: Vec<usize>, rows: usize) {
+        let (obs, targets) = data(rows, d, 1);
+        // Scale the targets up so the residuals, and so every gradient block, are O(1).
+        let targets: Vec<f64> = targets.iter().map(|t| 3.0 * t + 1.0).collect();
+        let mut c = MlpCritic::<f64>::new(d, &small_config(hidden.clone()), &mut rng(2)).unwrap();
+        // Larger weights than the default init so tanh is well into its non-linear range.
+        for p in &mut c.params {
+            *p *= 2.5;
+        }
+        c.ensure_scratch(rows).unwrap();
+        let idx: Vec<usize> = (0..rows).collect();
+        let loss = c.minibatch_grad(&obs, &targets, &idx).unwrap();
+        assert!((loss - loss_of(&mut c, &obs, &targets)).abs() < 1e-14);
+        let grad = c.scratch.grad.clone();
+        let (h0, h1) = (hidden[0], hidden[1]);
+        assert_eq!(grad.len(), h0 * d + h0 + h1 * h0 + h1 + h1 + 1);
+        let h = 1e-5;
+        let mut fd = vec![0.0; grad.len()];
+        for (i, fd_i) in fd.iter_mut().enumerate() {
+            let p0 = c.params[i];
+            c.params[i] = p0 + h;
+            let up = loss_of(&mut c, &obs, &targets);
+            c.params[i] = p0 - h;
+            let down = loss_of(&mut c, &obs, &targets);
+            c.params[i] = p0;
+            *fd_i = (up - down) / (2.0 * h);
+        }
+        // Every weight block and every bias block of every layer, separately.
+        let layers = c.layers.clone();
+        assert_eq!(layers.len(), 3);
+        for (l, layer) in layers.iter().enumerate() {
+            let w = layer.w..layer.w + layer.w_len();
+            let b = layer.w + layer.w_len()..layer.w + layer.len();
+            for (what, range) in [("weights", w), ("biases", b)] {
+                let g = &grad[range.clone()];
+                let f = &fd[range];
+                let diff = g
+                    .iter()
+                    .zip(f)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    .sqrt();
+                let norm = f.iter().map(|a| a * a).sum::<f64>().sqrt();
+                assert!(
+                    norm > 1e-3,
+                    "layer {l} {what}: gradient too small to test ({norm})"
+                );
+                let rel = diff / norm;
+                assert!(rel < 1e-6, "layer {l} {what}: relative error {rel:e}");
+                for (a, b) in g.iter().zip(f) {
+                    let rel = (a - b).abs() / a.abs().max(b.abs()).max(1e-3);
+                    assert!(rel < 1e-6, "layer {l} {what}: {a} vs {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn matmul_paths_agree() {
+        // The matrixmultiply path (all dims > 5) and the plain loop, on transposed operands.
+        let mut r = rng(30);
+        let (m, k, n) = (9, 7, 11);
+        let a: Vec<f64> = (0..m * k).map(|_| r.random_range(-1.0..1.0)).collect();
+        let b: Vec<f64> = (0..k * n).map(|_| r.random_range(-1.0..1.0)).collect();
+        // a is stored as k × m (so A = storedᵀ), b as n × k.
+        let mut c = vec![0.0; m * n];
+        matmul(
+            &mut c,
+            Op::col_major(&a, k, m).t(),
+            Op::col_major(&b, n, k).t(),
+        )
+        .unwrap();
+        for j in 0..n {
+            for i in 0..m {
+                let want: f64 = (0..k).map(|p| a[p + i * k] * b[j + p * n]).sum();
+                assert!((c[i + j * m] - want).abs() < 1e-12);
+            }
+        }
+        // A thin product (k = 3) through the plain loop.
+        let mut c2 = vec![0.0; m * n];
+        matmul(
+            &mut c2,
+            Op::col_major(&a[..m * 3], m, 3),
+            Op::col_major(&b[..3 * n], 3, n),
+        )
+        .unwrap();
+        for j in 0..n {
+            for i in 0..m {
+                let want: f64 = (0..3).map(|p| a[i + p * m] * b[p + j * 3]).sum();
+                assert!((c2[i + j * m] - want).abs() < 1e-12);
+            }
+        }
+        // Mismatched shapes are an error, not a panic.
+        assert!(
+            matmul(
+                &mut c2,
+                Op::col_major(&a, m, k),
+                Op::col_major(&b, k + 1, n - 1)
+            )
+            .is_err()
+        );
+        assert!(
+            matmul(
+                &mut c2[..5],
+                Op::col_major(&a, m, k),
+                Op::col_major(&b, k, n)
+            )
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn gradient_of_minibatch_matches_gather() {
+        // A minibatch of shuffled rows gives the same loss as the same rows in order.
+        let (obs, targets) = data(9, 2, 3);
+        let mut c = MlpCritic::<f64>::new(2, &small_config(vec![6]), &mut rng(4)).unwrap();
+        c.ensure_scratch(4).unwrap();
+        let idx = [7, 2, 5, 0];
+        let loss = c.minibatch_grad(&obs, &targets, &idx).unwrap();
+        let sel_obs: Vec<f64> = idx
+            .iter()
+            .flat_map(|&i| obs[2 * i..2 * i + 2].to_vec())
+            .collect();
+        let sel_t: Vec<f64> = idx.iter().map(|&i| targets[i]).collect();
+        assert!((loss - loss_of(&mut c, &sel_obs, &sel_t)).abs() < 1e-14);
+    }
+
+    #[test]
+    fn init_is_pytorch_uniform() {
+        let c = MlpCritic::<f64>::new(11, &MlpCriticConfig::default(), &mut rng(5)).unwrap();
+        assert_eq!(c.num_weights(), 11 * 256 + 256 + 256 * 256 + 256 + 256 + 1);
+        for layer in &c.layers {
+            let bound = 1.0 / (layer.fan_in as f64).sqrt();
+            let block = &c.params[layer.w..layer.w + layer.len()];
+            assert!(block.iter().all(|p| p.abs() < bound));
+            if block.len() > 2000 {
+                // Uniform (relative sd of the estimate ≈ √(0.8 / len) < 2 %) on (−a, a): mean square a²/3.
+                let ms = block.iter().map(|p| p * p).sum::<f64>() / block.len() as f64;
+                assert!((ms / (bound * bound / 3.0) - 1.0).abs() < 0.05, "{ms}");
+            }
+        }
+        let c32 = MlpCritic::<f32>::new(11, &MlpCriticConfig::default(), &mut rng(5)).unwrap();
+        assert!(
+            c.params
+                .iter()
+                .zip(&c32.params)
+                .all(|(a, b)| (*a as f32) == *b)
+        );
+        let other = MlpCritic::<f64>::new(11, &MlpCriticConfig::default(), &mut rng(6)).unwrap();
+        assert_ne!(c.params, other.params);
+    }
+
+    #[test]
+    fn fit_reduces_loss_on_smooth_target() {
+        let (obs, targets) = data(512, 3, 7);
+        let cfg = MlpCriticConfig {
+            hidden: vec![32, 32],
+            adam: AdamConfig::with_lr(3e-3),
+            epochs: 3,
+            minibatches: 8,
+        };
+        let mut c = MlpCritic::<f32>::new(3, &cfg, &mut rng(8)).unwrap();
+        let before = loss_of(&mut c, &obs, &targets);
+        let mut r = rng(9);
+        let mut last = None;
+        for _ in 0..60 {
+            last = Some(c.fit(&obs, &targets, &mut r).unwrap());
+        }
+        let report = last.unwrap();
+        assert_eq!(report.steps, 24);
+        assert_eq!(c.adam.steps_taken(), 60 * 24);
+        let after = loss_of(&mut c, &obs, &targets);
+        assert!(after < 0.05 * before, "loss {before} -> {after}");
+        // The reported loss is the last epoch's minibatch mean, measured before each step.
+        assert!(
+            report.loss < 0.1 * before && report.loss < 3.0 * after + 1e-3,
+            "{report:?}"
+        );
+    }
+
+    #[test]
+    fn minibatch_count_and_uneven_batches() {
+        let (obs, targets) = data(10, 2, 10);
+        let cfg = MlpCriticConfig {
+            hidden: vec![3],
+            epochs: 2,
+            minibatches: 4,
+            ..Default::default()
+        };
+        let mut c = MlpCritic::<f64>::new(2, &cfg, &mut rng(11)).unwrap();
+        // ceil(10 / 4) = 3 rows per batch: batches of 3, 3, 3, 1.
+        assert_eq!(c.fit(&obs, &targets, &mut rng(1)).unwrap().steps, 8);
+        // ceil(9 / 4) = 3: only three batches.
+        assert_eq!(
+            c.fit(&obs[..18], &targets[..9], &mut rng(1)).unwrap().steps,
+            6
+        );
+        // More minibatches than rows: one row each.
+        let cfg = MlpCriticConfig {
+            minibatches: 50,
+            epochs: 1,
+            ..cfg
+        };
+        let mut c = MlpCritic::<f64>::new(2, &cfg, &mut rng(11)).unwrap();
+        assert_eq!(c.fit(&obs, &targets, &mut rng(1)).unwrap().steps, 10);
+        assert_eq!(c.fit(&[], &[], &mut rng(1)).unwrap(), FitReport::default());
+    }
+
+    #[test]
+    fn deterministic_given_rng_state() {
+        let (obs, targets) = data(300, 5, 12);
+        let cfg = MlpCriticConfig {
+            hidden: vec![16, 8],
+            ..Default::default()
+        };
+        let run = |shuffle_seed: u64| {
+            let mut c = MlpCritic::<f32>::new(5, &cfg, &mut rng(13)).unwrap();
+            let mut r = rng(shuffle_seed);
+            for _ in 0..3 {
+                c.fit(&obs, &targets, &mut r).unwrap();
+            }
+            c.params.iter().map(|p| p.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(run(14), run(14));
+        assert_ne!(run(14), run(15));
+    }
+
+    #[test]
+    fn serde_round_trip_is_bit_exact() {
+        let (obs, targets) = data(200, 4, 16);
+        let cfg = MlpCriticConfig {
+            hidden: vec![16, 16],
+            ..Default::default()
+        };
+        let mut c = MlpCritic::<f32>::new(4, &cfg, &mut rng(17)).unwrap();
+        c.fit(&obs, &targets, &mut rng(18)).unwrap();
+        let json = serde_json::to_string(&c).unwrap();
+        assert!(!json.contains("scratch"));
+        let mut back: MlpCritic<f32> = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, c);
+        assert_eq!(back.adam, c.adam);
+        let mut v1 = vec![0.0; 200];
+        let mut v2 = vec![0.0; 200];
+        c.values(&obs, &mut v1).unwrap();
+        back.values(&obs, &mut v2).unwrap();
+        assert_eq!(
+            v1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            v2.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
+        // The Adam moments came back too: continuing the fit stays bit-identical.
+        c.fit(&obs, &targets, &mut rng(19)).unwrap();
+        back.fit(&obs, &targets, &mut rng(19)).unwrap();
+        assert_eq!(back, c);
+        // A fresh critic with the same weights but no Adam history differs after a step.
+        let mut fresh = MlpCritic::<f32>::new(4, &cfg, &mut rng(17)).unwrap();
+        fresh.params.clone_from(&c.params);
+        assert_ne!(fresh, c);
+
+        // f64 too.
+        let mut d = MlpCritic::<f64>::new(4, &cfg, &mut rng(17)).unwrap();
+        d.fit(&obs, &targets, &mut rng(18)).unwrap();
+        let back: MlpCritic<f64> =
+            serde_json::from_str(&serde_json::to_string(&d).unwrap()).unwrap();
+        assert_eq!(back, d);
+    }
+
+    #[test]
+    fn deserialize_rejects_inconsistent_state() {
+        let cfg = MlpCriticConfig {
+            hidden: vec![3],
+            ..Default::default()
+        };
+        let c = MlpCritic::<f64>::new(2, &cfg, &mut rng(20)).unwrap();
+        let good: serde_json::Value = serde_json::to_value(&c).unwrap();
+        let mut short = good.clone();
+        short["params"].as_array_mut().unwrap().pop();
+        assert!(serde_json::from_value::<MlpCritic<f64>>(short).is_err());
+        let mut dim = good.clone();
+        dim["obs_dim"] = 3.into();
+        assert!(serde_json::from_value::<MlpCritic<f64>>(dim).is_err());
+        let mut hidden = good.clone();
+        hidden["config"]["hidden"] = serde_json::json!([0]);
+        assert!(serde_json::from_value::<MlpCritic<f64>>(hidden).is_err());
+        let mut lr = good.clone();
+        lr["config"]["adam"]["lr"] = 0.5.into();
+        assert!(serde_json::from_value::<MlpCritic<f64>>(lr).is_err());
+        assert!(serde_json::from_value::<MlpCritic<f64>>(good).is_ok());
+    }
+
+    #[test]
+    fn validate_names_the_field() {
+        let cases = [
+            (
+                MlpCriticConfig {
+                    hidden: vec![64, 0],
+                    ..Default::default()
+                },
+                "critic.hidden",
+            ),
+            (
+                MlpCriticConfig {
+                    hidden: vec![1 << 20],
+                    ..Default::default()
+                },
+                "critic.hidden",
+            ),
+            (
+                MlpCriticConfig {
+                    epochs: 0,
+                    ..Default::default()
+                },
+                "critic.epochs",
+            ),
+            (
+                MlpCriticConfig {
+                    minibatches: 0,
+                    ..Default::default()
+                },
+                "critic.minibatches",
+            ),
+            (
+                MlpCriticConfig {
+                    adam: AdamConfig::with_lr(-3e-4),
+                    ..Default::default()
+                },
+                "critic.adam.lr",
+            ),
+            (
+                MlpCriticConfig {
+                    adam: AdamConfig {
+                        beta2: 1.0,
+                        ..AdamConfig::default()
+                    },
+                    ..Default::default()
+                },
+                "critic.adam.beta2",
+            ),
+        ];
+        for (cfg, name) in cases {
+            match cfg.validate() {
+                Err(Error::InvalidConfig { field, .. }) => assert_eq!(field, name),
+                other => panic!("expected InvalidConfig naming {name}, got {other:?}"),
+            }
+            assert!(MlpCritic::<f32>::new(3, &cfg, &mut rng(0)).is_err());
+        }
+        assert!(MlpCriticConfig::default().validate().is_ok());
+        assert!(MlpCritic::<f32>::new(0, &MlpCriticConfig::default(), &mut rng(0)).is_err());
+        let cfg: MlpCriticConfig = serde_json::from_str(r#"{"hidden":[64],"epochs":1}"#).unwrap();
+        assert_eq!(cfg.minibatches, 4);
+        assert_eq!(cfg.adam.lr, 3e-4);
+        assert!(serde_json::from_str::<MlpCriticConfig>(r#"{"hiden":[64]}"#).is_err());
+    }
+
+    #[test]
+    fn bad_inputs_are_reported() {
+        let cfg = MlpCriticConfig {
+            hidden: vec![8],
+            ..Default::default()
+        };
+        let mut c = MlpCritic::<f32>::new(2, &cfg, &mut rng(21)).unwrap();
+        let mut out = [0.0; 3];
+        assert!(matches!(
+            c.values(&[0.0; 5], &mut out),
+            Err(Error::LengthMismatch {
+                name: "obs",
+                expected: 6,
+                got: 5
+            })
+        ));
+        let mut r = rng(0);
+        assert!(matches!(
+            c.fit(&[0.0; 6], &[0.0; 2], &mut r),
+            Err(Error::LengthMismatch {
+                name: "obs",
+                expected: 4,
+                got: 6
+            })
+        ));
+        let before = c.clone();
+        assert!(matches!(
+            c.fit(&[0.0, 1.0, f64::NAN, 0.0], &[0.0; 2], &mut r),
+            Err(Error::NonFinite {
+                what: "observation",
+                index: 2,
+                ..
+            })
+        ));
+        assert!(matches!(
+            c.fit(&[0.0; 4], &[0.0, f64::INFINITY], &mut r),
+            Err(Error::NonFinite {
+                what: "critic target",
+                index: 1,
+                ..
+            })
+        ));
+        assert_eq!(c, before);
+        // Finite targets whose squared residual overflows: the loss is caught before the step
+        // (one minibatch, so nothing was updated).
+        let one = MlpCriticConfig {
+            minibatches: 1,
+            ..cfg
+        };
+        let mut c1 = MlpCritic::<f32>::new(2, &one, &mut rng(21)).unwrap();
+        let before = c1.clone();
+        assert!(matches!(
+            c1.fit(&[0.0; 4], &[1e200, 0.0], &mut r),
+            Err(Error::NonFinite {
+                what: "critic loss",
+                ..
+            })
+        ));
+        assert_eq!(c1, before);
+        assert!(matches!(
+            c.values(&[0.0, 0.0, 0.0, f64::NAN, 0.0, 0.0], &mut out),
+            Err(Error::NonFinite {
+                what: "observation",
+                index: 3,
+                ..
+            })
+        ));
+        // An observation beyond f32's range saturates the tanh units: still finite.
+        c.values(&[0.0, 0.0, 1e300, 0.0, 0.0, 0.0], &mut out)
+            .unwrap();
+        assert!(out.iter().all(|v| v.is_finite()));
+        // Without hidden layers it overflows the value, which is reported as such.
+        let lin = MlpCriticConfig {
+            hidden: vec![],
+            ..cfg
+        };
+        let mut c = MlpCritic::<f32>::new(2, &lin, &mut rng(21)).unwrap();
+        assert!(matches!(
+            c.values(&[0.0, 0.0, 1e300, 0.0, 0.0, 0.0], &mut out),
+            Err(Error::NonFinite {
+                what: "critic value",
+                index: 1,
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn diverging_weights_are_reported() {
+        // A learning rate near f32::MAX overflows the weights within a few steps.
+        let cfg = MlpCriticConfig {
+            hidden: vec![4],
+            adam: AdamConfig::with_lr(3e38),
+            epochs: 50,
+            minibatches: 1,
+        };
+        let mut c = MlpCritic::<f32>::new(1, &cfg, &mut rng(22)).unwrap();
+        let err = c.fit(&[0.5, -0.5], &[1.0, -1.0], &mut rng(23)).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::NonFinite {
+                    what: "critic weights" | "critic loss" | "gradient",
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+    }
+
+    #[test]
+    fn values_in_chunks_match_single_rows() {
+        // More rows than one forward chunk: chunking does not change any value.
+        let rows = VALUES_CHUNK + 37;
+        let (obs, _) = data(rows, 3, 24);
+        let cfg = MlpCriticConfig {
+            hidden: vec![12, 7],
+            ..Default::default()
+        };
+        let mut c = MlpCritic::<f64>::new(3, &cfg, &mut rng(25)).unwrap();
+        let mut all = vec![0.0; rows];
+        c.values(&obs, &mut all).unwrap();
+        for i in [0, 1, VALUES_CHUNK - 1, VALUES_CHUNK, rows - 1] {
+            let mut one = [0.0];
+            c.values(&obs[3 * i..3 * i + 3], &mut one).unwrap();
+            assert!((one[0] - all[i]).abs() < 1e-12, "row {i}");
+            // Naive forward pass for the same row.
+            let mut a: Vec<f64> = obs[3 * i..3 * i + 3].to_vec();
+            for (k, layer) in c.layers.iter().enumerate() {
+                let w = &c.params[layer.w..layer.w + layer.w_len()];
+                let b = &c.params[layer.w + layer.w_len()..layer.w + layer.len()];
+                let z: Vec<f64> = (0..layer.fan_out)
+                    .map(|o| {
+                        b[o] + (0..layer.fan_in)
+                            .map(|j| w[o + j * layer.fan_out] * a[j])
+                            .sum::<f64>()
+                    })
+                    .collect();
+                a = if k + 1 < c.layers.len() {
+                    z.iter().map(|z| z.tanh()).collect()
+                } else {
+                    z
+                };
+            }
+            assert!(
+                (a[0] - all[i]).abs() < 1e-12,
+                "row {i}: {} vs {}",
+                a[0],
+                all[i]
+            );
+        }
+    }
+
+    #[test]
+    fn linear_critic_without_hidden_layers() {
+        let (obs, _) = data(256, 2, 26);
+        let targets: Vec<f64> = obs.chunks(2).map(|s| 2.0 * s[0] - s[1] + 0.5).collect();
+        let cfg = MlpCriticConfig {
+            hidden: vec![],
+            adam: AdamConfig::with_lr(0.05),
+            epochs: 5,
+            minibatches: 4,
+        };
+        let mut c = MlpCritic::<f64>::new(2, &cfg, &mut rng(27)).unwrap();
+        let mut r = rng(28);
+        for _ in 0..100 {
+            c.fit(&obs, &targets, &mut r).unwrap();
+        }
+        let p = c.params();
+        assert!(
+            (p[0] - 2.0).abs() < 0.02 && (p[1] + 1.0).abs() < 0.02 && (p[2] - 0.5).abs() < 0.02,
+            "{p:?}"
+        );
+    }
+
+    #[test]
+    fn flop_counts() {
+        let c = MlpCritic::<f32>::new(11, &MlpCriticConfig::default(), &mut rng(0)).unwrap();
+        let prod = 2.0 * (11.0 * 256.0 + 256.0 * 256.0 + 256.0);
+        assert_eq!(c.flops_per_sample_forward(), prod + 256.0 + 256.0 + 1.0);
+        assert_eq!(c.flops_per_sample_fit(), 3.0 * prod - 2.0 * 11.0 * 256.0);
+    }
+}
