@@ -98,10 +98,11 @@ def random_actions(seed: int, scale: float = 1.0):
 def mountain_car_pump(obs: np.ndarray, k: int) -> np.ndarray:
     """Energy pumping for MountainCarContinuous: push along the velocity.
 
-    The magnitude alternates between an in-range 0.8 and an out-of-range 1.3 so that both the
-    float32 increment and the clipped (float64) increment paths of the task are exercised.
+    The magnitude alternates between an out-of-range 1.3 (from the first step on, so the
+    clipped float64 increment meets both the float64 and the float32 state) and an in-range
+    0.8 (the float32 increment).
     """
-    magnitude = np.float32(0.8) if k % 2 == 0 else np.float32(1.3)
+    magnitude = np.float32(1.3) if k % 2 == 0 else np.float32(0.8)
     sign = np.float32(1.0) if obs[1] >= 0 else np.float32(-1.0)
     return np.array([sign * magnitude], dtype=np.float32)
 
@@ -120,7 +121,7 @@ VARIANTS: list[dict[str, Any]] = [
         "stem": "MountainCarContinuous-v0.variant",
         "env_id": "MountainCarContinuous-v0",
         "kwargs": {"max_episode_steps": 150},
-        "actions": "feedback: a_k = float32(sign(obs_k[1]) * (0.8 if k even else 1.3)), "
+        "actions": "feedback: a_k = float32(sign(obs_k[1]) * (1.3 if k even else 0.8)), "
         "sign(0) = +1, obs_k the obs before step k (reaches the goal; 1.3 is clipped)",
         "policy": mountain_car_pump,
     },
