@@ -7,7 +7,13 @@
 
 /// One-step TD residuals `δ_t = r_t + γ·next_value_t − V_t`.
 #[inline]
-pub fn td_residuals(rewards: &[f64], values: &[f64], next_values: &[f64], gamma: f64, out: &mut [f64]) {
+pub fn td_residuals(
+    rewards: &[f64],
+    values: &[f64],
+    next_values: &[f64],
+    gamma: f64,
+    out: &mut [f64],
+) {
     for (((o, &r), &v), &nv) in out.iter_mut().zip(rewards).zip(values).zip(next_values) {
         *o = r + gamma * nv - v;
     }
@@ -33,7 +39,13 @@ pub fn segment_advantage(deltas: &[f64], gamma_lambda: f64) -> f64 {
 /// whether it terminated or was truncated; the bootstrap lives in `δ`) and at the end of the
 /// worker's data. Computed backwards: `gae_t = δ_t + γλ·(1 − end_t)·gae_{t+1}`.
 #[inline]
-pub fn value_targets(deltas: &[f64], values: &[f64], episode_end: &[bool], gamma_lambda: f64, out: &mut [f64]) {
+pub fn value_targets(
+    deltas: &[f64],
+    values: &[f64],
+    episode_end: &[bool],
+    gamma_lambda: f64,
+    out: &mut [f64],
+) {
     let mut gae = 0.0;
     for t in (0..deltas.len()).rev() {
         if episode_end[t] {
@@ -93,12 +105,12 @@ mod tests {
     fn residuals_bootstrap_through_truncation_not_termination() {
         let d = deltas();
         let by_hand = [
-            1.0 + 0.9 * 1.5 - 0.5, // 1.85
-            2.0 + 0.9 * 2.5 - 1.5, // 2.75
-            3.0 - 2.5,             // terminated: no bootstrap, 0.5
-            4.0 + 0.9 * 4.5 - 3.5, // 4.55
+            1.0 + 0.9 * 1.5 - 0.5,  // 1.85
+            2.0 + 0.9 * 2.5 - 1.5,  // 2.75
+            3.0 - 2.5,              // terminated: no bootstrap, 0.5
+            4.0 + 0.9 * 4.5 - 3.5,  // 4.55
             5.0 + 0.9 * 10.0 - 4.5, // truncated: bootstrap from V(final obs) = 9.5
-            6.0 + 0.9 * 7.0 - 5.5, // iteration end: bootstrap, 6.8
+            6.0 + 0.9 * 7.0 - 5.5,  // iteration end: bootstrap, 6.8
         ];
         for (a, b) in d.iter().zip(by_hand) {
             assert!((a - b).abs() < 1e-12, "{a} vs {b}");
@@ -141,7 +153,10 @@ mod tests {
         let mut order = Vec::new();
         let mut out = [0.0; 4];
         centered_ranks(&[3.0, -1.0, 10.0, 0.0], &mut order, &mut out);
-        assert_eq!(out, [1.0 / 3.0 - 0.5 + 1.0 / 3.0, -0.5, 0.5, 1.0 / 3.0 - 0.5]);
+        assert_eq!(
+            out,
+            [1.0 / 3.0 - 0.5 + 1.0 / 3.0, -0.5, 0.5, 1.0 / 3.0 - 0.5]
+        );
         let mut z = [1.0, 2.0, 3.0];
         z_normalize(&mut z);
         assert!((z.iter().sum::<f64>()).abs() < 1e-12);

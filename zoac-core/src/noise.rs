@@ -27,7 +27,9 @@ impl NoiseTable {
             return Err(Error::invalid("noise_table_size", size, "must be > 0"));
         }
         let mut rng = rng_for(seed, Stream::NoiseTable, 0, 0, 0);
-        let data: Arc<[f32]> = (0..size).map(|_| rng.sample::<f32, _>(StandardNormal)).collect();
+        let data: Arc<[f32]> = (0..size)
+            .map(|_| rng.sample::<f32, _>(StandardNormal))
+            .collect();
         Ok(NoiseTable { data, seed })
     }
 
@@ -74,11 +76,57 @@ impl NoiseTable {
     /// [`Error::LengthMismatch`] when it runs past the end.
     #[inline]
     pub fn slice(&self, idx: usize, dim: usize) -> Result<&[f32]> {
-        self.data.get(idx..idx.saturating_add(dim)).ok_or(Error::LengthMismatch {
-            name: "noise slice",
-            expected: idx.saturating_add(dim),
-            got: self.data.len(),
-        })
+        self.data
+            .get(idx..idx.saturating_add(dim))
+            .ok_or(Error::LengthMismatch {
+                name: "noise slice",
+                expected: idx.saturating_add(dim),
+                got: self.data.len(),
+            })
+    }
+}
+
+/// Parameters per parallel chunk of [`NoiseTable::weighted_sum`].
+const CHUNK: usize = 2048;
+
+impl NoiseTable {
+    /// `out = scale · Σ_j weight_j · sign_j · table[index_j ..][..d]`, `d = out.len()`: the
+    /// zeroth-order gradient of Eq. 16 from (noise index, advantage) pairs.
+    ///
+    /// Summed over `j` in order for every coordinate, in parallel over chunks of coordinates, so
+    /// the result is bit-identical whatever the thread count. Entries with weight 0 are skipped.
+    ///
+    /// # Errors
+    /// Mismatched lengths of `index`, `sign`, `weight`, or an index whose slice runs past the end.
+    pub fn weighted_sum(
+        &self,
+        index: &[usize],
+        sign: &[f64],
+        weight: &[f64],
+        scale: f64,
+        out: &mut [f64],
+    ) -> Result<()> {
+        use rayon::prelude::*;
+        crate::error::check_len("noise signs", index.len(), sign.len())?;
+        crate::error::check_len("noise weights", index.len(), weight.len())?;
+        out.par_chunks_mut(CHUNK)
+            .enumerate()
+            .try_for_each(|(c, g)| {
+                let off = c * CHUNK;
+                g.iter_mut().for_each(|x| *x = 0.0);
+                for j in 0..index.len() {
+                    let coef = weight[j] * sign[j];
+                    if coef == 0.0 {
+                        continue;
+                    }
+                    let e = self.slice(index[j] + off, g.len())?;
+                    for (x, &v) in g.iter_mut().zip(e) {
+                        *x += coef * f64::from(v);
+                    }
+                }
+                g.iter_mut().for_each(|x| *x *= scale);
+                Ok(())
+            })
     }
 }
 
@@ -96,10 +144,26 @@ mod tests {
         let s = a.slice(0, 100_000).unwrap();
         let mean = s.iter().map(|&x| x as f64).sum::<f64>() / s.len() as f64;
         let var = s.iter().map(|&x| (x as f64 - mean).powi(2)).sum::<f64>() / s.len() as f64;
-        assert!(mean.abs() < 0.02 && (var - 1.0).abs() < 0.02, "mean {mean} var {var}");
+        assert!(
+            mean.abs() < 0.02 && (var - 1.0).abs() < 0.02,
+            "mean {mean} var {var}"
+        );
         assert!(NoiseTable::new(0, 1).is_err());
         assert!(a.check_dim(100_001).is_err());
         assert!(a.slice(99_999, 2).is_err());
+        // The weighted sum against a plain loop.
+        let mut g = vec![0.0; 5000];
+        let (idx, sign, w) = ([3usize, 90_000, 17], [1.0, -1.0, 1.0], [0.5, 2.0, 0.0]);
+        a.weighted_sum(&idx, &sign, &w, 0.1, &mut g).unwrap();
+        for (i, gi) in g.iter().enumerate() {
+            let e = |j: usize| f64::from(s[idx[j] + i]);
+            let want = (0.5 * e(0) + -2.0 * e(1)) * 0.1;
+            assert!((gi - want).abs() < 1e-12);
+        }
+        assert!(
+            a.weighted_sum(&[99_000], &[1.0], &[1.0], 1.0, &mut g)
+                .is_err()
+        );
         let mut rng = rng_for(1, Stream::Perturbation, 0, 0, 0);
         for _ in 0..1000 {
             let i = a.sample_index(100_000, &mut rng);

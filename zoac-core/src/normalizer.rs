@@ -22,7 +22,11 @@ pub struct RunningStat {
 impl RunningStat {
     /// An empty statistic over `dim` coordinates.
     pub fn new(dim: usize) -> Self {
-        RunningStat { count: 0, mean: vec![0.0; dim], m2: vec![0.0; dim] }
+        RunningStat {
+            count: 0,
+            mean: vec![0.0; dim],
+            m2: vec![0.0; dim],
+        }
     }
 
     /// Number of coordinates.
@@ -94,7 +98,12 @@ pub struct ObsNormalizer {
 impl ObsNormalizer {
     /// The identity normalizer of `dim` coordinates (mean 0, std 1), enabled or not.
     pub fn identity(dim: usize, enabled: bool, clip: f64) -> Self {
-        ObsNormalizer { enabled, mean: vec![0.0; dim], std: vec![1.0; dim], clip }
+        ObsNormalizer {
+            enabled,
+            mean: vec![0.0; dim],
+            std: vec![1.0; dim],
+            clip,
+        }
     }
 
     /// Freezes the statistic into a normalizer. With no samples it is the identity.
@@ -105,7 +114,11 @@ impl ObsNormalizer {
             let c = stat.count as f64;
             for (s, m2) in n.std.iter_mut().zip(&stat.m2) {
                 let sd = (m2 / c).max(0.0).sqrt();
-                *s = if sd.is_finite() && sd >= 1e-8 { sd } else { 1.0 };
+                *s = if sd.is_finite() && sd >= 1e-8 {
+                    sd
+                } else {
+                    1.0
+                };
             }
         }
         n
@@ -142,7 +155,11 @@ impl ObsNormalizer {
         check_len("normalizer std", self.mean.len(), self.std.len())?;
         crate::error::check_finite("normalizer mean", &self.mean)?;
         if let Some(s) = self.std.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-            return Err(Error::invalid("normalizer.std", s, "must be finite and > 0"));
+            return Err(Error::invalid(
+                "normalizer.std",
+                s,
+                "must be finite and > 0",
+            ));
         }
         if !(self.clip > 0.0) {
             return Err(Error::invalid("normalizer.clip", self.clip, "must be > 0"));
@@ -157,7 +174,9 @@ mod tests {
 
     #[test]
     fn merge_equals_sequential() {
-        let xs: Vec<[f64; 2]> = (0..50).map(|i| [i as f64 * 0.3 - 2.0, (i * i) as f64 % 7.0]).collect();
+        let xs: Vec<[f64; 2]> = (0..50)
+            .map(|i| [i as f64 * 0.3 - 2.0, (i * i) as f64 % 7.0])
+            .collect();
         let mut all = RunningStat::new(2);
         xs.iter().for_each(|x| all.push(x));
         let mut a = RunningStat::new(2);

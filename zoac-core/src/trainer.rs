@@ -39,9 +39,6 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// Parameters per parallel chunk of the actor gradient.
-const GRAD_CHUNK: usize = 2048;
-
 /// What one iteration reports to observers.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IterReport {
@@ -804,36 +801,15 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         }
     }
 
-    /// `grad = scale · Σ_j weight_j · sign_j · ε_j`, summed in segment order, in parallel over
-    /// parameter chunks. Returns its norm.
+    /// `grad = scale · Σ_j weight_j · sign_j · ε_j` (Eq. 16). Returns its norm.
     fn accumulate_gradient(&mut self, scale: f64) -> Result<f64> {
-        let (idx, sign, weight, noise) = (
+        self.noise.weighted_sum(
             &self.seg_index,
             &self.seg_sign,
             &self.seg_weight,
-            &self.noise,
-        );
-        let d = self.grad.len();
-        self.grad
-            .par_chunks_mut(GRAD_CHUNK)
-            .enumerate()
-            .try_for_each(|(c, g)| {
-                let off = c * GRAD_CHUNK;
-                g.iter_mut().for_each(|x| *x = 0.0);
-                for j in 0..idx.len() {
-                    let coef = weight[j] * sign[j];
-                    if coef == 0.0 {
-                        continue;
-                    }
-                    let e = noise.slice(idx[j] + off, g.len())?;
-                    for (x, &v) in g.iter_mut().zip(e) {
-                        *x += coef * f64::from(v);
-                    }
-                }
-                g.iter_mut().for_each(|x| *x *= scale);
-                Ok::<(), Error>(())
-            })?;
-        debug_assert_eq!(self.grad.len(), d);
+            scale,
+            &mut self.grad,
+        )?;
         check_finite("actor gradient", &self.grad)?;
         Ok(self.grad.iter().map(|x| x * x).sum::<f64>().sqrt())
     }
