@@ -159,3 +159,10 @@ impl<E: Env, F: Fn() -> Result<E> + Send + Sync> EnvFactory for F {
         self()
     }
 }
+
+impl<E: Env> EnvFactory for Box<dyn EnvFactory<Env = E>> {
+    type Env = E;
+    fn make(&self) -> Result<E> {
+        (**self).make()
+    }
+}
