@@ -135,6 +135,18 @@ fn bench_tanh() {
         "f64 tanh                   {:>8.2} ns/element",
         t * 1e9 / n as f64
     );
+    let xs: Vec<f32> = xs.iter().map(|&x| x as f32).collect();
+    let mut ys = vec![0.0f32; n];
+    let t = time(21, || {
+        for (y, &x) in ys.iter_mut().zip(&xs) {
+            *y = zoac_core::mlp_critic::fast_tanh_f32(x);
+        }
+        black_box(&ys);
+    });
+    println!(
+        "f32 fast_tanh_f32 (critic) {:>8.2} ns/element",
+        t * 1e9 / n as f64
+    );
 }
 
 fn main() {
@@ -161,7 +173,9 @@ fn main() {
     println!("(c) nalgebra gemm (matrixmultiply) at the critic's shapes");
     bench_gemm::<f32>("f32 W·A", 256, 256, 320, false);
     bench_gemm::<f32>("f32 δ·Aᵀ (strided B)", 256, 320, 256, true);
-    bench_gemm::<f32>("f32 W·A (first, Ant)", 256, 105, 1463, false);
+    bench_gemm::<f32>("f32 W·X (first, Hopper)", 256, 11, 320, false);
+    bench_gemm::<f32>("f32 δ·Xᵀ (first, Hopper)", 256, 320, 11, true);
+    bench_gemm::<f32>("f32 W·X (first, Ant)", 256, 105, 1463, false);
     bench_gemm::<f32>("f32 W·A batch 1463", 256, 256, 1463, false);
     bench_gemm::<f64>("f64 W·A", 256, 256, 320, false);
     bench_gemm::<f64>("f64 δ·Aᵀ (strided B)", 256, 320, 256, true);
