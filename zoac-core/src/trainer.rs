@@ -7,7 +7,9 @@
 //!    noise index;
 //! 2. **critic values** `V_w(s)` of every visited state, with the critic *before* its update;
 //! 3. **segment advantages** (Eq. 15) and **value targets** (Eq. 13);
-//! 4. **critic fit** (Eq. 14, first order, `M` epochs of `L` minibatches);
+//! 4. **critic fit** (Eq. 14, first order, `M` epochs of `L` minibatches); it does not
+//!    depend on the next iteration's rollouts, so it runs alongside them (`rayon::join`),
+//!    with the same result as running it here;
 //! 5. **actor step** along Eq. 16, `(1 / nHσ) Σ Â ε` (zeroth order, Adam);
 //! 6. **observation statistics** merged from all workers, frozen for the next iteration;
 //! 7. **evaluation** (noise off) every `eval_every` iterations, and the report.
@@ -52,7 +54,8 @@ pub struct IterReport {
     pub train_return: Option<f64>,
     /// Mean deterministic evaluation return, when evaluated this iteration.
     pub eval_return: Option<f64>,
-    /// Critic loss of the last epoch (ZOAC with a critic).
+    /// Critic loss (last epoch) of the fit completed during this iteration: the fit on the
+    /// previous iteration's data, which overlaps this iteration's rollouts (ZOAC with a critic).
     pub critic_loss: Option<f64>,
     /// Euclidean norm of the actor's update direction (before the optimizer).
     pub grad_norm: f64,
@@ -312,6 +315,9 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     step_dir: Vec<f64>,
     fit_obs: Vec<f64>,
     fit_targets: Vec<f64>,
+    /// `fit_obs` / `fit_targets` hold data of iteration `pending_fit` that the critic has not
+    /// been fitted to yet (the fit overlaps the next iteration's rollouts).
+    pending_fit: Option<u64>,
 }
 
 impl<F: EnvFactory, P: Policy + Clone> Trainer<F, P, MlpCritic> {
@@ -439,6 +445,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             step_dir: vec![0.0; d],
             fit_obs: Vec::new(),
             fit_targets: Vec::new(),
+            pending_fit: None,
             config,
             factory,
             template: policy,
@@ -487,9 +494,31 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         Ok(t)
     }
 
-    /// A checkpoint of the current state (between iterations).
-    pub fn checkpoint(&self) -> Checkpoint<C> {
-        Checkpoint {
+    /// Applies a pending critic fit now (see [`Trainer::iterate`]); a no-op when none is pending.
+    /// The result is the same whether the fit runs here or overlapped with the next rollouts.
+    ///
+    /// # Errors
+    /// A failing fit (non-finite loss or weights).
+    pub fn flush(&mut self) -> Result<Option<f64>> {
+        match (self.pending_fit.take(), self.critic.as_mut()) {
+            (Some(it), Some(critic)) => {
+                let mut rng = rng_for(self.config.seed, Stream::Critic, it, 0, 0);
+                Ok(Some(
+                    critic.fit(&self.fit_obs, &self.fit_targets, &mut rng)?.loss,
+                ))
+            }
+            _ => Ok(None),
+        }
+    }
+
+    /// A checkpoint of the current state (between iterations). Applies a pending critic fit
+    /// first, so the checkpoint holds no training data.
+    ///
+    /// # Errors
+    /// A failing critic fit.
+    pub fn checkpoint(&mut self) -> Result<Checkpoint<C>> {
+        self.flush()?;
+        Ok(Checkpoint {
             format_version: CHECKPOINT_FORMAT,
             config: self.config.clone(),
             iteration: self.iteration,
@@ -504,7 +533,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             best_theta: self.best_theta.clone(),
             best_normalizer: self.best_normalizer.clone(),
             wall_time_s: self.wall_time_s(),
-        }
+        })
     }
 
     /// The configuration.
@@ -519,7 +548,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     pub fn normalizer(&self) -> &ObsNormalizer {
         &self.normalizer
     }
-    /// The critic, if any.
+    /// The critic, if any, as of its last completed fit (call [`Trainer::flush`] first to
+    /// include the fit on the latest iteration's data).
     pub fn critic(&self) -> Option<&C> {
         self.critic.as_ref()
     }
@@ -678,9 +708,29 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             store_obs,
         };
         let segments = z.segments;
-        let res = Self::rollouts(&mut self.workers, &ctx, &|_| segments);
+        // The critic fit on the previous iteration's data does not depend on these rollouts
+        // (they need only the new θ), so the two run side by side; the result is the same as
+        // fitting at the end of the previous iteration.
+        let (critic, fit_obs, fit_targets, seed) = (
+            &mut self.critic,
+            &self.fit_obs,
+            &self.fit_targets,
+            self.config.seed,
+        );
+        let pending = self.pending_fit.take();
+        let (fit, res) = rayon::join(
+            || match (pending, critic.as_mut()) {
+                (Some(it), Some(c)) => {
+                    let mut rng = rng_for(seed, Stream::Critic, it, 0, 0);
+                    c.fit(fit_obs, fit_targets, &mut rng).map(|r| Some(r.loss))
+                }
+                _ => Ok(None),
+            },
+            || Self::rollouts(&mut self.workers, &ctx, &|_| segments),
+        );
         self.theta = theta;
         res?;
+        let critic_loss = fit?;
 
         // 2–3. Critic values (before the update), segment advantages (Eq. 15), targets (Eq. 13).
         let od = self.normalizer.dim();
@@ -750,14 +800,11 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         }
         check_finite("segment advantage", &self.seg_weight)?;
 
-        // 4. Critic fit (first order).
-        let critic_loss = match self.critic.as_mut() {
-            Some(critic) => {
-                let mut rng = rng_for(self.config.seed, Stream::Critic, self.iteration, 0, 0);
-                Some(critic.fit(&self.fit_obs, &self.fit_targets, &mut rng)?.loss)
-            }
-            None => None,
-        };
+        // 4. Critic fit (first order) on this data: it runs during the next iteration's
+        //    rollouts (or at `flush`), with the stream of this iteration.
+        if self.critic.is_some() {
+            self.pending_fit = Some(self.iteration);
+        }
 
         // 5. Actor step along Eq. 16 (zeroth order).
         let count = self.shape_weights(z.shaping, z.top_b);
@@ -949,7 +996,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 && limits.checkpoint_every > 0
                 && self.iteration % limits.checkpoint_every == 0
             {
-                self.checkpoint().save(p)?;
+                self.checkpoint()?.save(p)?;
             }
             if let (Some(t), Some(r)) = (limits.target_return, report.eval_return)
                 && r >= t
@@ -960,8 +1007,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 break StopReason::Requested;
             }
         };
+        self.flush()?;
         if let Some(p) = &limits.checkpoint_path {
-            self.checkpoint().save(p)?;
+            self.checkpoint()?.save(p)?;
         }
         Ok(reason)
     }

@@ -103,6 +103,8 @@ fn resumed_run_equals_uninterrupted() {
         for _ in 0..3 {
             resumed.iterate().unwrap();
         }
+        resumed.flush().unwrap();
+        full.flush().unwrap();
         assert_eq!(resumed.theta(), full.theta());
         assert_eq!(resumed.normalizer(), full.normalizer());
         assert_eq!(resumed.critic(), full.critic());
