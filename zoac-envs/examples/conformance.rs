@@ -1,0 +1,46 @@
+//! Replays Gymnasium reference trajectories against our MuJoCo tasks and prints the report.
+//!
+//! ```sh
+//! cargo run --release -p zoac-envs --example conformance -- [--one-step] [FILE.json ...]
+//! ```
+//! Without files it replays every MuJoCo fixture in `zoac-envs/tests/fixtures/`. Exits with
+//! status 1 when a file fails (obs > 1e-12, reward > 1e-6 relative, or a flag differs).
+
+use std::path::PathBuf;
+use zoac_envs::conformance::{Mode, SUPPORTED, replay_file};
+
+fn main() {
+    let mut mode = Mode::Trajectory;
+    let mut files: Vec<PathBuf> = Vec::new();
+    for a in std::env::args().skip(1) {
+        match a.as_str() {
+            "--one-step" => mode = Mode::OneStep,
+            "--trajectory" => mode = Mode::Trajectory,
+            _ => files.push(a.into()),
+        }
+    }
+    if files.is_empty() {
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+        files = SUPPORTED
+            .iter()
+            .map(|id| dir.join(format!("{id}.json")))
+            .collect();
+    }
+    let mut failed = false;
+    for f in &files {
+        match replay_file(f, mode) {
+            Ok(r) => {
+                let ok = r.passes(1e-12, 1e-6);
+                failed |= !ok;
+                println!("{} {r}", if ok { "PASS" } else { "FAIL" });
+            }
+            Err(e) => {
+                failed = true;
+                println!("FAIL {}: {e}", f.display());
+            }
+        }
+    }
+    if failed {
+        std::process::exit(1);
+    }
+}

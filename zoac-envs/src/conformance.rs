@@ -1,0 +1,362 @@
+//! Conformance replay: runs a task against a reference trajectory recorded from Python
+//! Gymnasium 1.4.0 + MuJoCo 3.17.0 (`tools/record_reference.py`, layout of the spec's §7.1) and
+//! reports the largest differences.
+//!
+//! * [`Mode::Trajectory`] (§7.2): start from the recorded reset state (`mj_resetData`,
+//!   qpos/qvel, `mj_forward`) and replay every recorded action; observations should be
+//!   bit-identical when linked to the wheel's libmujoco.
+//! * [`Mode::OneStep`] (§7.3): before each step, restore the state recorded before it
+//!   (`mj_setState(…, mjSTATE_INTEGRATION)` and the lagged velocity position); robust to
+//!   ulp-level differences between libmujoco builds.
+//!
+//! ```no_run
+//! use zoac_envs::conformance::{Mode, replay_file};
+//! let report = replay_file("zoac-envs/tests/fixtures/Hopper-v5.json".as_ref(), Mode::Trajectory)?;
+//! println!("{report}");
+//! assert!(report.passes(1e-12, 1e-6));
+//! # Ok::<(), zoac_envs::EnvError>(())
+//! ```
+
+use crate::error::EnvError;
+use crate::mujoco::{
+    Ant, HalfCheetah, Hopper, Humanoid, InvertedDoublePendulum, InvertedPendulum, MujocoFactory,
+    Reacher, Swimmer, Task, Walker2d,
+};
+use crate::registry::decode_config;
+use serde::{Deserialize, Deserializer};
+use std::fmt;
+use std::path::Path;
+use zoac_core::Env;
+
+/// Replay mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// Replay the whole trajectory from the recorded reset state (§7.2).
+    Trajectory,
+    /// Restore the recorded state before every step (§7.3).
+    OneStep,
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Mode::Trajectory => "trajectory",
+            Mode::OneStep => "one-step",
+        })
+    }
+}
+
+/// A float that may be written as `"NaN"`, `"Infinity"` or `"-Infinity"`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct F(pub f64);
+
+impl<'de> Deserialize<'de> for F {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            N(f64),
+            S(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::N(v) => Ok(F(v)),
+            Raw::S(s) => match s.as_str() {
+                "NaN" => Ok(F(f64::NAN)),
+                "Infinity" => Ok(F(f64::INFINITY)),
+                "-Infinity" => Ok(F(f64::NEG_INFINITY)),
+                other => Err(serde::de::Error::custom(format!("not a float: {other:?}"))),
+            },
+        }
+    }
+}
+
+fn floats(v: &[F]) -> Vec<f64> {
+    v.iter().map(|x| x.0).collect()
+}
+
+/// The `meta` block of a reference file (fields the replay uses).
+#[derive(Clone, Debug, Deserialize)]
+pub struct Meta {
+    /// Gymnasium id.
+    pub env_id: String,
+    /// TimeLimit in force.
+    pub max_episode_steps: Option<usize>,
+    /// Extra `gymnasium.make` arguments (`{}` = defaults).
+    #[serde(default)]
+    pub make_kwargs: serde_json::Value,
+    /// Number of recorded steps.
+    pub n_steps: usize,
+}
+
+/// A recorded MuJoCo state (`init`, or a step's post-step state).
+#[derive(Clone, Debug, Deserialize)]
+pub struct State {
+    /// Observation.
+    pub obs: Vec<F>,
+    /// `qpos`.
+    #[serde(default)]
+    pub qpos: Vec<F>,
+    /// `qvel`.
+    #[serde(default)]
+    pub qvel: Vec<F>,
+    /// `mj_getState(…, mjSTATE_INTEGRATION)`.
+    #[serde(default)]
+    pub state_integration: Vec<F>,
+    /// Pre-step position of the next velocity term.
+    #[serde(default)]
+    pub vel_pos: Vec<F>,
+}
+
+/// One recorded step.
+#[derive(Clone, Debug, Deserialize)]
+pub struct StepRecord {
+    /// Post-step state.
+    #[serde(flatten)]
+    pub state: State,
+    /// Reward.
+    pub reward: F,
+    /// `terminated`.
+    pub terminated: bool,
+    /// `truncated`.
+    pub truncated: bool,
+}
+
+/// A reference file.
+#[derive(Clone, Debug, Deserialize)]
+pub struct Reference {
+    /// Metadata.
+    pub meta: Meta,
+    /// State after `reset(seed=0)`.
+    pub init: State,
+    /// The actions (exact float32 values as f64).
+    pub actions: Vec<Vec<F>>,
+    /// The recorded steps.
+    pub steps: Vec<StepRecord>,
+}
+
+impl Reference {
+    /// Reads and decodes a reference file.
+    ///
+    /// # Errors
+    /// [`EnvError::Reference`] on I/O or decode errors.
+    pub fn load(path: &Path) -> Result<Self, EnvError> {
+        let err = |reason: String| EnvError::Reference {
+            path: path.display().to_string(),
+            reason,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        serde_json::from_str(&text).map_err(|e| err(e.to_string()))
+    }
+}
+
+/// A flag that differs on one step.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FlagMismatch {
+    /// 0-based step.
+    pub step: usize,
+    /// `terminated` or `truncated`.
+    pub flag: &'static str,
+    /// Our value.
+    pub ours: bool,
+    /// The reference's value.
+    pub reference: bool,
+}
+
+/// What a replay found.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Report {
+    /// Gymnasium id.
+    pub env_id: String,
+    /// Mode used.
+    pub mode: Mode,
+    /// Steps compared.
+    pub steps: usize,
+    /// max |Δ| of the reset observation.
+    pub reset_obs_max_abs: f64,
+    /// max |Δobs| over all steps.
+    pub obs_max_abs: f64,
+    /// Step of `obs_max_abs`.
+    pub obs_worst_step: usize,
+    /// max |Δreward| / max(1, |reward|) over all steps.
+    pub reward_max_rel: f64,
+    /// Step of `reward_max_rel`.
+    pub reward_worst_step: usize,
+    /// max |Δqpos| and |Δqvel| (tells physics drift apart from observation bugs).
+    pub state_max_abs: f64,
+    /// Steps on which `terminated` or `truncated` differ.
+    pub flag_mismatches: Vec<FlagMismatch>,
+}
+
+impl Report {
+    /// True when the reset and step observations are within `obs_tol`, rewards within
+    /// `reward_rel_tol` relative, and every flag matches.
+    pub fn passes(&self, obs_tol: f64, reward_rel_tol: f64) -> bool {
+        self.reset_obs_max_abs <= obs_tol
+            && self.obs_max_abs <= obs_tol
+            && self.reward_max_rel <= reward_rel_tol
+            && self.flag_mismatches.is_empty()
+    }
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} ({}, {} steps): reset obs max|Δ| {:.3e}, obs max|Δ| {:.3e} (step {}), reward max rel|Δ| {:.3e} (step {}), qpos/qvel max|Δ| {:.3e}, flag mismatches {}",
+            self.env_id,
+            self.mode,
+            self.steps,
+            self.reset_obs_max_abs,
+            self.obs_max_abs,
+            self.obs_worst_step,
+            self.reward_max_rel,
+            self.reward_worst_step,
+            self.state_max_abs,
+            self.flag_mismatches.len()
+        )
+    }
+}
+
+/// The MuJoCo task ids the replay supports.
+pub const SUPPORTED: &[&str] = &[
+    InvertedPendulum::ID,
+    InvertedDoublePendulum::ID,
+    Hopper::ID,
+    Walker2d::ID,
+    HalfCheetah::ID,
+    Ant::ID,
+    Swimmer::ID,
+    Reacher::ID,
+    Humanoid::ID,
+];
+
+/// Reads a reference file and replays it.
+///
+/// # Errors
+/// As [`Reference::load`] and [`replay`].
+pub fn replay_file(path: &Path, mode: Mode) -> Result<Report, EnvError> {
+    replay(&Reference::load(path)?, mode)
+}
+
+/// Replays a reference in the given mode.
+///
+/// # Errors
+/// [`EnvError::UnknownTask`] for an id outside [`SUPPORTED`], a task that cannot be built,
+/// a reference whose sizes do not fit the task, or a task error during a step.
+pub fn replay(r: &Reference, mode: Mode) -> Result<Report, EnvError> {
+    match r.meta.env_id.as_str() {
+        InvertedPendulum::ID => run::<InvertedPendulum>(r, mode),
+        InvertedDoublePendulum::ID => run::<InvertedDoublePendulum>(r, mode),
+        Hopper::ID => run::<Hopper>(r, mode),
+        Walker2d::ID => run::<Walker2d>(r, mode),
+        HalfCheetah::ID => run::<HalfCheetah>(r, mode),
+        Ant::ID => run::<Ant>(r, mode),
+        Swimmer::ID => run::<Swimmer>(r, mode),
+        Reacher::ID => run::<Reacher>(r, mode),
+        Humanoid::ID => run::<Humanoid>(r, mode),
+        other => Err(EnvError::UnknownTask {
+            id: other.to_string(),
+            known: SUPPORTED.join(", "),
+        }),
+    }
+}
+
+fn max_abs_diff(a: &[f64], b: &[F]) -> f64 {
+    if a.len() != b.len() {
+        return f64::INFINITY;
+    }
+    a.iter().zip(b).fold(0.0, |m, (x, y)| {
+        let d = (x - y.0).abs();
+        if d.is_nan() || d > m {
+            if d.is_nan() { f64::INFINITY } else { d }
+        } else {
+            m
+        }
+    })
+}
+
+fn run<T: Task>(r: &Reference, mode: Mode) -> Result<Report, EnvError> {
+    let mut kwargs = match &r.meta.make_kwargs {
+        serde_json::Value::Object(m) => m.clone(),
+        _ => serde_json::Map::new(),
+    };
+    kwargs.insert(
+        "max_episode_steps".into(),
+        match r.meta.max_episode_steps {
+            Some(m) => serde_json::Value::from(m),
+            None => serde_json::Value::Null,
+        },
+    );
+    let config: T::Config = decode_config(T::ID, Some(&serde_json::Value::Object(kwargs)))?;
+    let factory = MujocoFactory::<T>::new(config)?;
+    let mut env = factory.make_env()?;
+    let n = r.meta.n_steps.min(r.steps.len()).min(r.actions.len());
+    let mut obs = vec![0.0; env.obs_dim()];
+    env.reset_to(&floats(&r.init.qpos), &floats(&r.init.qvel), &mut obs)?;
+    let mut report = Report {
+        env_id: T::ID.to_string(),
+        mode,
+        steps: n,
+        reset_obs_max_abs: max_abs_diff(&obs, &r.init.obs),
+        obs_max_abs: 0.0,
+        obs_worst_step: 0,
+        reward_max_rel: 0.0,
+        reward_worst_step: 0,
+        state_max_abs: 0.0,
+        flag_mismatches: Vec::new(),
+    };
+    let mut action = vec![0.0; env.act_dim()];
+    for k in 0..n {
+        let (Some(a), Some(rec)) = (r.actions.get(k), r.steps.get(k)) else {
+            break;
+        };
+        if mode == Mode::OneStep {
+            let prev = if k == 0 {
+                &r.init
+            } else {
+                &r.steps[k - 1].state
+            };
+            env.set_integration_state(&floats(&prev.state_integration), &floats(&prev.vel_pos))?;
+        }
+        crate::error::check_len("actions[k]", action.len(), a.len())?;
+        for (d, s) in action.iter_mut().zip(a) {
+            *d = s.0 as f32 as f64;
+        }
+        let step = env
+            .step(&action, &mut obs)
+            .map_err(|e| EnvError::Reference {
+                path: format!("{} step {k}", T::ID),
+                reason: e.to_string(),
+            })?;
+        let d = max_abs_diff(&obs, &rec.state.obs);
+        if d > report.obs_max_abs {
+            report.obs_max_abs = d;
+            report.obs_worst_step = k;
+        }
+        let want = rec.reward.0;
+        let rel = (step.reward - want).abs() / want.abs().max(1.0);
+        let rel = if rel.is_nan() { f64::INFINITY } else { rel };
+        if rel > report.reward_max_rel {
+            report.reward_max_rel = rel;
+            report.reward_worst_step = k;
+        }
+        let sd = max_abs_diff(env.data().qpos(), &rec.state.qpos)
+            .max(max_abs_diff(env.data().qvel(), &rec.state.qvel));
+        report.state_max_abs = report.state_max_abs.max(sd);
+        for (flag, ours, theirs) in [
+            ("terminated", step.terminated, rec.terminated),
+            ("truncated", step.truncated, rec.truncated),
+        ] {
+            if ours != theirs {
+                report.flag_mismatches.push(FlagMismatch {
+                    step: k,
+                    flag,
+                    ours,
+                    reference: theirs,
+                });
+            }
+        }
+    }
+    Ok(report)
+}
