@@ -2,7 +2,20 @@
 //!
 //! `cargo run --release --example train_mujoco -- [Env-id] [steps] [seed]` (default Hopper-v5,
 //! 2e6 steps). The `zoac train` command does the same with run directories and plots.
-use zoac::core::{Control, IterReport, RunLimits, TrainConfig, Trainer};
+use zoac::core::mlp_critic::MlpCriticConfig;
+use zoac::core::{Algorithm, Control, IterReport, RunLimits, TrainConfig, Trainer, ZoacConfig};
+
+/// The paper's Table 3 settings for a linear policy (ZoacConfig's defaults are Hopper's).
+fn paper_linear(id: &str) -> ZoacConfig {
+    let (workers, rollout_len, segments, sigma, minibatches, epochs) = match id {
+        "InvertedDoublePendulum-v5" => (4, 10, 16, 0.02, 6, 1),
+        "HalfCheetah-v5" => (4, 20, 16, 0.04, 12, 3),
+        "Ant-v5" => (8, 20, 256, 0.02, 28, 1),
+        _ => (4, 20, 16, 0.04, 4, 3),
+    };
+    let critic = MlpCriticConfig { minibatches, epochs, ..MlpCriticConfig::default() };
+    ZoacConfig { workers, rollout_len, segments, sigma, critic, ..ZoacConfig::default() }
+}
 use zoac::policies::{Linear, LinearConfig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -14,8 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let factory = zoac::envs::make(&id)?;
     let probe = factory.make()?;
     let policy = Linear::new(probe.obs_dim(), probe.act_dim(), &LinearConfig::default())?;
-    // The defaults are the paper's Hopper settings (Table 3): n = 4, N = 20, H = 16, σ = 0.04.
-    let config = TrainConfig { seed, eval_every: 10, ..TrainConfig::default() };
+    let config = TrainConfig { seed, algorithm: Algorithm::Zoac(paper_linear(&id)), eval_every: 10, ..TrainConfig::default() };
     let mut trainer = Trainer::new(config, factory, policy)?;
     let mut print = |r: &IterReport| {
         if let Some(e) = r.eval_return {
