@@ -13,8 +13,19 @@
 //! (`fan_out`) in one flat parameter vector, so a single [`Adam`] steps all of them. The
 //! forward pass is `Z = W A + b 1ᵀ`, `A' = tanh(Z)`; the back-propagation products `δ Aᵀ` and
 //! `Wᵀ δ` are expressed as nalgebra `gemm` calls on zero-copy strided (transposed) views, so
-//! every large product goes through nalgebra's `matrixmultiply` kernel. The scalar output
+//! every large product goes through nalgebra's `matrixmultiply` kernel. Products with a
+//! dimension ≤ 5 (e.g. a first layer over 3 observations) take a plain loop instead, because
+//! nalgebra's non-`matrixmultiply` fallback mishandles strided operands. The scalar output
 //! layer is done by hand (dot products and axpys).
+//!
+//! `f32` hidden units use [`fast_tanh_f32`] (within 2e-7 of `tanh`, and vectorizable: libm's
+//! `tanhf` was 65 % of the fit time); `f64` uses the standard library's `tanh`.
+//!
+//! # Errors during `fit`
+//!
+//! Inputs are checked before anything changes. A non-finite loss is detected before its step;
+//! a non-finite gradient or weight after some steps of the call have been taken, which are not
+//! rolled back: treat the critic as unusable after such an error (resume from a checkpoint).
 //!
 //! # Initialisation
 //!
@@ -27,8 +38,10 @@
 //!
 //! All buffers of the forward and backward passes are owned by the critic, are not
 //! serialized, and are rebuilt lazily: they grow only when a larger batch arrives, so after
-//! warm-up neither [`Critic::values`] nor [`Critic::fit`] allocates. Equality and
-//! serialization see only the configuration, the weights and the Adam state.
+//! warm-up the critic itself allocates nothing in [`Critic::values`] or [`Critic::fit`]. The
+//! one allocation left is `matrixmultiply`'s packing buffer, one per large product (five per
+//! minibatch step for two hidden layers; `tests/critic_no_alloc.rs` counts them exactly).
+//! Equality and serialization see only the configuration, the weights and the Adam state.
 
 use crate::critic::{Critic, FitReport};
 use crate::error::{Error, Result, check_finite, check_len};

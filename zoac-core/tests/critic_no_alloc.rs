@@ -1,0 +1,107 @@
+//! `MlpCritic::values` and `MlpCritic::fit` must not allocate once their scratch has grown to
+//! the batch size: checked with a counting global allocator (per thread, so tests running in
+//! parallel do not disturb it).
+//!
+//! The one allocation left is inside `matrixmultiply` (behind nalgebra's `gemm`): it allocates
+//! its packing buffer once per product. The test counts those products exactly, so any
+//! allocation by the critic itself still fails it.
+#![allow(unsafe_code, clippy::unwrap_used)]
+
+use rand::{RngExt, SeedableRng};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use zoac_core::seed::ZRng;
+use zoac_core::{Critic, MlpCritic, MlpCriticConfig};
+
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards every call to the system allocator; only counts on the side.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCS.with(Cell::get)
+}
+
+fn data(rows: usize, d: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut r = ZRng::seed_from_u64(7);
+    let obs: Vec<f64> = (0..rows * d).map(|_| r.random_range(-1.0..1.0)).collect();
+    let targets = obs.chunks(d).map(|s| s[0].sin() + s[d - 1]).collect();
+    (obs, targets)
+}
+
+/// Runs fits and values after a warm-up and returns the allocations they made.
+/// `mm_per_step` / `mm_per_chunk`: products that go through matrixmultiply (all dims > 5) per
+/// minibatch step and per `values` chunk (of at most 512 rows).
+fn check<T: zoac_core::mlp_critic::CriticScalar>(
+    obs_dim: usize,
+    hidden: Vec<usize>,
+    mm_per_step: usize,
+    mm_per_chunk: usize,
+) {
+    let (obs, targets) = data(700, obs_dim);
+    let cfg = MlpCriticConfig {
+        hidden,
+        minibatches: 3,
+        ..MlpCriticConfig::default()
+    };
+    let mut c = MlpCritic::<T>::new(obs_dim, &cfg, &mut ZRng::seed_from_u64(1)).unwrap();
+    let mut rng = ZRng::seed_from_u64(2);
+    let mut out = vec![0.0; 700];
+    // Warm-up: the scratch grows to the largest batch.
+    c.fit(&obs, &targets, &mut rng).unwrap();
+    c.values(&obs, &mut out).unwrap();
+
+    let before = allocations();
+    let mut steps = 0;
+    for _ in 0..3 {
+        steps += c.fit(&obs, &targets, &mut rng).unwrap().steps;
+        c.values(&obs, &mut out).unwrap(); // 2 chunks
+        // Fewer rows than before: still no allocation (batch 34 > 5: products still counted).
+        steps += c
+            .fit(&obs[..100 * obs_dim], &targets[..100], &mut rng)
+            .unwrap()
+            .steps;
+        // One row: thin products only.
+        c.values(&obs[..obs_dim], &mut out[..1]).unwrap();
+    }
+    assert_eq!(steps, 3 * (9 + 9));
+    let expected = steps * mm_per_step + 3 * 2 * mm_per_chunk;
+    assert_eq!(
+        allocations() - before,
+        expected,
+        "obs_dim {obs_dim}, {:?}",
+        cfg.hidden
+    );
+}
+
+#[test]
+fn fit_and_values_do_not_allocate_after_warm_up() {
+    // The paper's critic: per step the two forward products, ∂W for both hidden layers and
+    // Wᵀδ into the first one; per values chunk the two forward products.
+    check::<f32>(11, vec![256, 256], 5, 2);
+    // Thin layers (every product through the plain loop): nothing at all. f64 too.
+    check::<f64>(3, vec![4, 5], 0, 0);
+    check::<f32>(2, vec![], 0, 0);
+}
