@@ -476,3 +476,24 @@ fn registry_builds_both_tasks_with_settings() {
         "{e}"
     );
 }
+
+#[test]
+fn set_state_refuses_states_beyond_f32() {
+    let mut car = MountainCarContinuous::default();
+    let mut o = [0.0; 2];
+    car.reset(Some(0), &mut o).unwrap();
+    let before = car.state();
+    assert!(
+        car.set_state([1e300, 0.0], StateDtype::F32, &mut o)
+            .is_err()
+    );
+    assert!(
+        car.set_state([f64::NAN, 0.0], StateDtype::F64, &mut o)
+            .is_err()
+    );
+    assert_eq!(car.state(), before);
+    car.set_state([1e300, 0.0], StateDtype::F64, &mut o)
+        .unwrap();
+    let mut p = Pendulum::default();
+    assert!(p.set_state([0.0, f64::INFINITY], &mut [0.0; 3]).is_err());
+}

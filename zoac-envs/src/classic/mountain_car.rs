@@ -139,7 +139,7 @@ impl MountainCarContinuousConfig {
 /// # Arguments
 /// See [`MountainCarContinuousConfig`]: `goal_velocity` (default 0), the reset bounds
 /// `reset_low`/`reset_high` (Gymnasium's reset options `low`/`high`), `max_episode_steps`
-/// (default 999).
+/// (default 999). Gymnasium's `render_mode` has no counterpart (no rendering).
 ///
 /// # Version History
 /// * v0: initial version release (Gymnasium's current and only version).
@@ -240,15 +240,18 @@ impl MountainCarContinuous {
         dtype: StateDtype,
         obs: &mut [f64],
     ) -> Result<(), EnvError> {
-        check_finite("state", &state)?;
         check_len("obs", 2, obs.len())?;
         let [p, v] = state;
-        self.f32_state = dtype == StateDtype::F32;
-        (self.position, self.velocity) = if self.f32_state {
-            (as_f32(p), as_f32(v))
+        let f32_state = dtype == StateDtype::F32;
+        let stored = if f32_state {
+            [as_f32(p), as_f32(v)]
         } else {
-            (p, v)
+            [p, v]
         };
+        // Checked after rounding: a finite f64 beyond the f32 range would become infinite.
+        check_finite("state", &stored)?;
+        self.f32_state = f32_state;
+        [self.position, self.velocity] = stored;
         self.started = true;
         self.write_obs(obs);
         Ok(())

@@ -113,7 +113,8 @@ impl PendulumConfig {
 ///
 /// # Arguments
 /// See [`PendulumConfig`]: `g` (default 10.0), the reset bounds `x_init`/`y_init` (Gymnasium's
-/// reset options), `max_episode_steps` (default 200).
+/// reset options), `max_episode_steps` (default 200). Gymnasium's `render_mode` has no
+/// counterpart (no rendering).
 ///
 /// # Version History
 /// * v1: simplified the math (Gymnasium's current version).
