@@ -1,1 +1,312 @@
-fn main() {}
+//! `zoac`: train any parameterized controller with Zeroth-Order Actor-Critic (or ES / ARS),
+//! evaluate it, test its robustness, plot learning curves and policies.
+//!
+//! ```text
+//! zoac train                                  # ZOAC, linear, Hopper-v5, Table 3, 2e6 steps
+//! zoac train --config configs/zoac-hopper-neural.toml --seeds 0,1,2
+//! zoac train --env Pendulum-v1 --steps 20000 --out runs/quick
+//! zoac train --resume runs/quick
+//! zoac eval runs/quick --episodes 20
+//! zoac robustness runs/quick
+//! zoac plot runs/a runs/b --out curves.svg
+//! zoac plot-policy runs/mcc --out map.png
+//! zoac inspect --env Hopper-v5 --policy mlp --hidden 64,64
+//! zoac list
+//! ```
+//!
+//! Errors print as one line (`error: …`) with a non-zero exit status.
+#![deny(missing_docs)]
+
+mod config;
+mod conformance;
+mod error;
+mod evaluate;
+mod info;
+mod plot;
+mod rundir;
+mod tasks;
+mod train;
+
+use clap::{Parser, Subcommand};
+use error::{CliError, Result};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Train any parameterized controller with Zeroth-Order Actor-Critic.
+#[derive(Debug, Parser)]
+#[command(name = "zoac", version, about, propagate_version = true)]
+struct Cli {
+    /// Worker threads (default: one per core). Results do not depend on it.
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Train a policy; writes a run directory (defaults: ZOAC, linear, Hopper-v5, Table 3, 2e6 steps).
+    Train(TrainArgs),
+    /// Evaluate a run's final (or best) policy: K deterministic episodes from fixed seeds.
+    Eval {
+        /// The run directory.
+        run: PathBuf,
+        /// Episodes (default: the run's eval_episodes).
+        #[arg(long, value_name = "K")]
+        episodes: Option<usize>,
+        /// Use policy_best.json instead of policy_final.json.
+        #[arg(long)]
+        best: bool,
+    },
+    /// The paper's robustness test (Tables 2 and 4): clean, observation noise, parameter noise.
+    Robustness {
+        /// The run directory.
+        run: PathBuf,
+        /// Trajectories per condition.
+        #[arg(long, default_value_t = 400)]
+        trajectories: usize,
+        /// Std of the noise added to the normalized observation at every step.
+        #[arg(long, default_value_t = 0.1)]
+        obs_noise: f64,
+        /// Std of the noise added to every parameter at the start of each trajectory.
+        #[arg(long, default_value_t = 0.05)]
+        param_noise: f64,
+        /// Use policy_best.json.
+        #[arg(long)]
+        best: bool,
+    },
+    /// Learning curves (evaluation return vs env steps; mean and 95 % interval per label).
+    Plot {
+        /// Run directories.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Output file (.png or .svg).
+        #[arg(long)]
+        out: PathBuf,
+        /// Title.
+        #[arg(long)]
+        title: Option<String>,
+    },
+    /// The action map of a MountainCarContinuous policy over position × velocity, with trajectories.
+    PlotPolicy {
+        /// The run directory.
+        run: PathBuf,
+        /// Output file (.png or .svg).
+        #[arg(long)]
+        out: PathBuf,
+        /// Use policy_best.json.
+        #[arg(long)]
+        best: bool,
+        /// Trajectories drawn.
+        #[arg(long, default_value_t = 5)]
+        trajectories: usize,
+    },
+    /// Replays a recorded Gymnasium reference and exits non-zero beyond the tolerances.
+    Conformance {
+        /// The reference file (zoac-envs/tests/fixtures/*.json).
+        #[arg(long)]
+        reference: PathBuf,
+    },
+    /// A task's observation and action sizes and a policy's parameter count.
+    Inspect {
+        /// Task id.
+        #[arg(long)]
+        env: String,
+        /// Policy kind or spec (linear, toeplitz, mlp, quantized-mlp, pid, decision-table).
+        #[arg(long)]
+        policy: String,
+        /// Hidden sizes (mlp, quantized-mlp), e.g. 64,64.
+        #[arg(long, value_name = "SIZES")]
+        hidden: Option<String>,
+        /// LayerNorm on or off (mlp, quantized-mlp).
+        #[arg(long, value_name = "BOOL")]
+        layer_norm: Option<bool>,
+        /// Weight bits (quantized-mlp).
+        #[arg(long)]
+        bits: Option<u8>,
+        /// A bias vector (linear).
+        #[arg(long)]
+        bias: bool,
+    },
+    /// Tasks, policy kinds and algorithms.
+    List,
+}
+
+/// `zoac train` flags.
+#[derive(Debug, clap::Args)]
+struct TrainArgs {
+    /// A TOML config (see configs/); flags override it.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Task id (Gymnasium's, e.g. Hopper-v5).
+    #[arg(long, value_name = "ID")]
+    env: Option<String>,
+    /// Policy: a kind with options (`linear`, `mlp:64,64`, `quantized-mlp:64,64,bits=4`) or JSON.
+    #[arg(long, value_name = "SPEC")]
+    policy: Option<String>,
+    /// Algorithm (its default settings unless the config file sets the same one).
+    #[arg(long, value_enum)]
+    algo: Option<config::Algo>,
+    /// Budget in training env steps.
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Run seed.
+    #[arg(long, conflicts_with = "seeds")]
+    seed: Option<u64>,
+    /// Several seeds, one run directory each (e.g. 0,1,2).
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    seeds: Vec<u64>,
+    /// Evaluate every this many iterations (0: only at the end).
+    #[arg(long, value_name = "N")]
+    eval_every: Option<usize>,
+    /// Episodes per evaluation.
+    #[arg(long, value_name = "K")]
+    eval_episodes: Option<usize>,
+    /// Iterations between checkpoints.
+    #[arg(long, value_name = "N")]
+    checkpoint_every: Option<u64>,
+    /// The run directory (default runs/<env>-<policy>-<algo>-seed<k>-<time>); with several
+    /// seeds, one sub-directory seed<k> each.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Continue the run in DIR from its checkpoint.
+    #[arg(long, value_name = "DIR")]
+    resume: Option<PathBuf>,
+    /// No progress bar and no messages.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Train(a) => {
+            let stop = Arc::new(AtomicBool::new(false));
+            let flag = Arc::clone(&stop);
+            if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
+                eprintln!("warning: cannot catch Ctrl-C ({e}); an interrupt will not checkpoint");
+            }
+            let req = train::TrainRequest {
+                config: a.config,
+                overrides: config::Overrides {
+                    env: a.env,
+                    policy: a.policy,
+                    algo: a.algo,
+                    steps: a.steps,
+                    seed: a.seed,
+                    eval_every: a.eval_every,
+                    eval_episodes: a.eval_episodes,
+                    checkpoint_every: a.checkpoint_every,
+                },
+                seeds: a.seeds,
+                out: a.out,
+                resume: a.resume,
+                quiet: a.quiet,
+            };
+            train::train(&req, &stop)
+        }
+        Command::Eval {
+            run,
+            episodes,
+            best,
+        } => evaluate::eval(&run, episodes, best),
+        Command::Robustness {
+            run,
+            trajectories,
+            obs_noise,
+            param_noise,
+            best,
+        } => evaluate::robustness(&run, trajectories, obs_noise, param_noise, best),
+        Command::Plot { runs, out, title } => plot::plot(&runs, &out, title.as_deref()),
+        Command::PlotPolicy {
+            run,
+            out,
+            best,
+            trajectories,
+        } => plot::plot_policy(&run, &out, best, trajectories),
+        Command::Conformance { reference } => conformance::conformance(&reference),
+        Command::Inspect {
+            env,
+            policy,
+            hidden,
+            layer_norm,
+            bits,
+            bias,
+        } => info::inspect(
+            &env,
+            &policy,
+            &info::PolicyFlags {
+                hidden,
+                layer_norm,
+                bits,
+                bias,
+            },
+        ),
+        Command::List => {
+            info::list();
+            Ok(())
+        }
+    }
+}
+
+/// Parses the command line; clap's usage errors are folded onto one line.
+fn parse() -> std::result::Result<Cli, ExitCode> {
+    match Cli::try_parse() {
+        Ok(c) => Ok(c),
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(
+                e.kind(),
+                ErrorKind::DisplayHelp
+                    | ErrorKind::DisplayVersion
+                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+            ) {
+                let _ = e.print();
+                return Err(
+                    if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                        ExitCode::from(2)
+                    } else {
+                        ExitCode::SUCCESS
+                    },
+                );
+            }
+            let text = e.render().to_string();
+            let line = text
+                .lines()
+                .map(str::trim)
+                .filter(|l| {
+                    !l.is_empty()
+                        && !l.starts_with("Usage:")
+                        && !l.starts_with("For more information")
+                })
+                .collect::<Vec<_>>()
+                .join(" ");
+            let line = line.strip_prefix("error: ").unwrap_or(&line);
+            eprintln!("error: {}", CliError::Usage(line.to_string()));
+            Err(ExitCode::from(2))
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match parse() {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    let result = match cli.threads {
+        Some(0) => Err(CliError::invalid("--threads", 0, "must be >= 1")),
+        Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(n).build() {
+            Ok(pool) => pool.install(|| run(cli)),
+            Err(e) => Err(CliError::invalid("--threads", n, e.to_string())),
+        },
+        None => run(cli),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", e.one_line());
+            ExitCode::FAILURE
+        }
+    }
+}

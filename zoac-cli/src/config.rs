@@ -1,0 +1,337 @@
+//! The run configuration: what a TOML file under `configs/` holds, what `config.toml` in a run
+//! directory records (fully resolved), and the command-line overrides.
+//!
+//! ```toml
+//! env = "Hopper-v5"          # Gymnasium id
+//! steps = 2000000            # budget: training env steps
+//! checkpoint_every = 10      # iterations between checkpoints
+//!
+//! [env_args]                 # optional: the task's constructor arguments (Gymnasium names)
+//!
+//! [policy]                   # a zoac-policies spec
+//! kind = "linear"
+//!
+//! [train]                    # zoac-core's TrainConfig
+//! seed = 0
+//! eval_every = 10
+//! eval_episodes = 10
+//!
+//! [train.algorithm]          # zoac | es | ars, with its settings
+//! name = "zoac"
+//! sigma = 0.04
+//! ```
+//!
+//! Every table refuses unknown keys, naming them. Values are checked once, by
+//! [`RunConfig::validate`], before anything is written.
+
+use crate::error::{CliError, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use zoac_core::{Algorithm, ArsConfig, EsConfig, TrainConfig, ZoacConfig};
+use zoac_policies::{LinearConfig, PolicySpec};
+
+/// The default task of `zoac train`.
+pub const DEFAULT_ENV: &str = "Hopper-v5";
+/// The default budget (the paper's Hopper budget, Table 1).
+pub const DEFAULT_STEPS: u64 = 2_000_000;
+
+/// One training run, as data.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// Gymnasium task id.
+    pub env: String,
+    /// Budget in training env steps.
+    pub steps: u64,
+    /// Iterations between checkpoints (a checkpoint is always written at the end).
+    pub checkpoint_every: u64,
+    /// The task's constructor arguments.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub env_args: Option<toml::Table>,
+    /// The controller.
+    pub policy: PolicySpec,
+    /// The engine's settings.
+    pub train: TrainConfig,
+}
+
+impl Default for RunConfig {
+    /// ZOAC, linear policy, Hopper-v5, the paper's Table 3 settings, 2e6 steps.
+    fn default() -> Self {
+        RunConfig {
+            env: DEFAULT_ENV.to_string(),
+            steps: DEFAULT_STEPS,
+            checkpoint_every: 10,
+            env_args: None,
+            policy: PolicySpec::Linear(LinearConfig::default()),
+            train: TrainConfig::default(),
+        }
+    }
+}
+
+/// The algorithms, as `--algo` names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Algo {
+    /// Zeroth-Order Actor-Critic.
+    Zoac,
+    /// Evolution Strategies (Salimans et al. 2017).
+    Es,
+    /// Augmented Random Search (Mania et al. 2018).
+    Ars,
+}
+
+impl Algo {
+    /// The name as in `[train.algorithm] name`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Zoac => "zoac",
+            Algo::Es => "es",
+            Algo::Ars => "ars",
+        }
+    }
+
+    /// The algorithm with its default settings.
+    pub fn defaults(self) -> Algorithm {
+        match self {
+            Algo::Zoac => Algorithm::Zoac(ZoacConfig::default()),
+            Algo::Es => Algorithm::Es(EsConfig::default()),
+            Algo::Ars => Algorithm::Ars(ArsConfig::default()),
+        }
+    }
+}
+
+/// Command-line values that override the file.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    /// `--env`.
+    pub env: Option<String>,
+    /// `--policy` (a spec: `mlp:64,64`, or JSON).
+    pub policy: Option<String>,
+    /// `--algo`.
+    pub algo: Option<Algo>,
+    /// `--steps`.
+    pub steps: Option<u64>,
+    /// `--seed`.
+    pub seed: Option<u64>,
+    /// `--eval-every`.
+    pub eval_every: Option<usize>,
+    /// `--eval-episodes`.
+    pub eval_episodes: Option<usize>,
+    /// `--checkpoint-every`.
+    pub checkpoint_every: Option<u64>,
+}
+
+impl Overrides {
+    /// Applies the overrides to `cfg`. `--algo` keeps the file's settings when it names the
+    /// same algorithm, and takes the named algorithm's defaults otherwise.
+    ///
+    /// # Errors
+    /// A `--policy` spec that does not parse.
+    pub fn apply(&self, cfg: &mut RunConfig) -> Result<()> {
+        if let Some(e) = &self.env {
+            cfg.env.clone_from(e);
+        }
+        if let Some(p) = &self.policy {
+            cfg.policy = p.parse::<PolicySpec>()?;
+        }
+        if let Some(a) = self.algo
+            && cfg.train.algorithm.name() != a.name()
+        {
+            cfg.train.algorithm = a.defaults();
+        }
+        if let Some(s) = self.steps {
+            cfg.steps = s;
+        }
+        if let Some(s) = self.seed {
+            cfg.train.seed = s;
+        }
+        if let Some(e) = self.eval_every {
+            cfg.train.eval_every = e;
+        }
+        if let Some(e) = self.eval_episodes {
+            cfg.train.eval_episodes = e;
+        }
+        if let Some(c) = self.checkpoint_every {
+            cfg.checkpoint_every = c;
+        }
+        Ok(())
+    }
+
+    /// The first override set, by flag name (for `--resume`, which refuses them).
+    pub fn first_set(&self) -> Option<&'static str> {
+        [
+            ("--env", self.env.is_some()),
+            ("--policy", self.policy.is_some()),
+            ("--algo", self.algo.is_some()),
+            ("--seed", self.seed.is_some()),
+            ("--eval-every", self.eval_every.is_some()),
+            ("--eval-episodes", self.eval_episodes.is_some()),
+        ]
+        .into_iter()
+        .find(|(_, set)| *set)
+        .map(|(name, _)| name)
+    }
+}
+
+/// 1-based line of byte offset `at` in `text`.
+fn line_of(text: &str, at: usize) -> usize {
+    text.as_bytes()
+        .iter()
+        .take(at)
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+impl RunConfig {
+    /// Decodes a config from TOML text; `path` names the source in errors.
+    ///
+    /// # Errors
+    /// [`CliError::ConfigFile`] with the line and the decoder's message (unknown keys and wrong
+    /// types are named).
+    pub fn from_toml(text: &str, path: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| CliError::ConfigFile {
+            path: path.to_string(),
+            line: e
+                .span()
+                .map(|s| format!(" line {}", line_of(text, s.start)))
+                .unwrap_or_default(),
+            message: e.message().trim().replace('\n', "; "),
+        })
+    }
+
+    /// Reads a config file.
+    ///
+    /// # Errors
+    /// A missing or unreadable file, or as [`RunConfig::from_toml`].
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(CliError::io(path))?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The config as TOML.
+    ///
+    /// # Errors
+    /// A value TOML cannot hold (not expected for a valid config).
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string_pretty(self).map_err(|e| CliError::ConfigFile {
+            path: "config.toml".to_string(),
+            line: String::new(),
+            message: format!("cannot write the resolved config: {e}"),
+        })
+    }
+
+    /// The task arguments as JSON, as the task registry takes them.
+    ///
+    /// # Errors
+    /// Arguments that JSON cannot hold (dates).
+    pub fn env_args_json(&self) -> Result<Option<serde_json::Value>> {
+        match &self.env_args {
+            None => Ok(None),
+            Some(t) => serde_json::to_value(t)
+                .map(Some)
+                .map_err(|e| CliError::invalid("env_args", "(table)", e.to_string())),
+        }
+    }
+
+    /// Checks every setting that does not need the task (the task-dependent checks are in
+    /// [`crate::tasks::Setup::new`]).
+    ///
+    /// # Errors
+    /// The first invalid setting, by name and value.
+    pub fn validate(&self) -> Result<()> {
+        if self.env.trim().is_empty() {
+            return Err(CliError::invalid("env", "\"\"", "must be a task id"));
+        }
+        if self.steps == 0 {
+            return Err(CliError::invalid("steps", 0, "must be >= 1"));
+        }
+        self.train.validate()?;
+        Ok(())
+    }
+
+    /// A short name for run directories: `<env>-<policy>-<algo>`.
+    pub fn run_name(&self) -> String {
+        format!(
+            "{}-{}-{}",
+            self.env,
+            self.policy.kind(),
+            self.train.algorithm.name()
+        )
+    }
+
+    /// A label for plots: `<env> <policy> <algo>`.
+    pub fn label(&self) -> String {
+        format!(
+            "{} {} {}",
+            self.env,
+            self.policy.kind(),
+            self.train.algorithm.name()
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::*;
+
+    #[test]
+    fn default_is_the_papers_hopper_linear() {
+        let c = RunConfig::default();
+        let Algorithm::Zoac(z) = &c.train.algorithm else {
+            panic!("not zoac")
+        };
+        assert_eq!((z.workers, z.rollout_len, z.segments), (4, 20, 16));
+        assert_eq!(z.sigma, 0.04);
+        assert_eq!((z.critic.minibatches, z.critic.epochs), (4, 3));
+        assert_eq!(z.critic.hidden, vec![256, 256]);
+        assert_eq!(z.actor.lr, 0.005);
+        assert_eq!(z.critic.adam.lr, 3e-4);
+        assert_eq!((z.gamma, z.lambda), (0.99, 0.95));
+        assert_eq!(c.env, "Hopper-v5");
+        assert_eq!(c.steps, 2_000_000);
+    }
+
+    #[test]
+    fn round_trip_through_toml() {
+        let mut c = RunConfig {
+            policy: "mlp:64,64".parse().unwrap(),
+            ..RunConfig::default()
+        };
+        c.train.algorithm = Algo::Ars.defaults();
+        let text = c.to_toml().unwrap();
+        assert_eq!(RunConfig::from_toml(&text, "x").unwrap(), c);
+    }
+
+    #[test]
+    fn unknown_key_is_named_with_its_line() {
+        let e = RunConfig::from_toml(
+            "env = \"Pendulum-v1\"\n[train.algorithm]\nname = \"zoac\"\nsigmaa = 0.1\n",
+            "f.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("sigmaa") && e.starts_with("f.toml"), "{e}");
+        assert!(!e.contains('\n'));
+    }
+
+    #[test]
+    fn algo_override_keeps_same_algorithm_settings() {
+        let mut c = RunConfig::default();
+        if let Algorithm::Zoac(z) = &mut c.train.algorithm {
+            z.sigma = 0.5;
+        }
+        let o = Overrides {
+            algo: Some(Algo::Zoac),
+            ..Overrides::default()
+        };
+        o.apply(&mut c).unwrap();
+        assert!(matches!(&c.train.algorithm, Algorithm::Zoac(z) if z.sigma == 0.5));
+        let o = Overrides {
+            algo: Some(Algo::Es),
+            ..Overrides::default()
+        };
+        o.apply(&mut c).unwrap();
+        assert_eq!(c.train.algorithm, Algorithm::Es(EsConfig::default()));
+    }
+}

@@ -1,0 +1,528 @@
+//! `zoac plot` (learning curves: mean and 95 % interval over the runs of each label) and
+//! `zoac plot-policy` (the action map of a policy over a 2-D observation space, with
+//! trajectories drawn on it: the paper's Fig. 3 for MountainCarContinuous).
+
+use crate::error::{CliError, Result};
+use crate::evaluate::Loaded;
+use crate::rundir::{self, Metrics};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::OnceLock;
+use zoac_core::seed::{Stream, derive_seed};
+use zoac_core::{Env, EnvFactory, Policy};
+
+/// A curve: `(env_steps, eval_return)` points.
+type Curve = Vec<(f64, f64)>;
+
+/// Points of the common grid the curves are interpolated onto.
+const GRID: usize = 200;
+/// Font family used for all text.
+const FONT: &str = "sans-serif";
+/// Where TrueType fonts are looked for (after `ZOAC_FONT`).
+const FONT_CANDIDATES: [&str; 6] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/usr/share/fonts/liberation-sans/LiberationSans-Regular.ttf",
+    "/Library/Fonts/Arial.ttf",
+];
+
+/// Registers a TrueType font for plot text once (`ZOAC_FONT` or a usual system path).
+fn ensure_font(out: &Path) -> Result<()> {
+    static DONE: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    let r = DONE.get_or_init(|| {
+        let mut paths: Vec<String> = Vec::new();
+        if let Ok(p) = std::env::var("ZOAC_FONT") {
+            paths.push(p);
+        }
+        paths.extend(FONT_CANDIDATES.iter().map(|s| s.to_string()));
+        for p in &paths {
+            if let Ok(bytes) = std::fs::read(p) {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                if plotters::style::register_font(FONT, FontStyle::Normal, bytes).is_ok() {
+                    return Ok(());
+                }
+            }
+        }
+        Err("no TrueType font found for the plot's text; set ZOAC_FONT=/path/to/font.ttf".into())
+    });
+    r.clone().map_err(|reason| CliError::Plot {
+        path: out.display().to_string(),
+        reason,
+    })
+}
+
+fn plot_err(out: &Path) -> impl Fn(String) -> CliError + '_ {
+    move |reason| CliError::Plot {
+        path: out.display().to_string(),
+        reason,
+    }
+}
+
+/// Which backend an output name asks for.
+enum Format {
+    Png,
+    Svg,
+}
+
+fn format_of(out: &Path) -> Result<Format> {
+    match out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("png") => Ok(Format::Png),
+        Some("svg") => Ok(Format::Svg),
+        _ => Err(CliError::invalid(
+            "--out",
+            out.display(),
+            "must end in .png or .svg",
+        )),
+    }
+}
+
+/// Two-sided 95 % Student-t quantiles for 1..=30 degrees of freedom.
+const T95: [f64; 30] = [
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+    2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+    2.052, 2.048, 2.045, 2.042,
+];
+
+/// Mean and half-width of the 95 % confidence interval of the mean (Student t).
+pub fn mean_ci95(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len();
+    if n == 0 {
+        return (f64::NAN, 0.0);
+    }
+    let m = xs.iter().sum::<f64>() / n as f64;
+    if n == 1 {
+        return (m, 0.0);
+    }
+    let var = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1) as f64;
+    let t = T95.get(n - 2).copied().unwrap_or(1.96);
+    (m, t * (var / n as f64).sqrt())
+}
+
+/// Linear interpolation of a curve (x increasing) at `x` (clamped to its ends).
+pub fn interp(curve: &[(f64, f64)], x: f64) -> f64 {
+    let (Some(first), Some(last)) = (curve.first(), curve.last()) else {
+        return f64::NAN;
+    };
+    if x <= first.0 {
+        return first.1;
+    }
+    if x >= last.0 {
+        return last.1;
+    }
+    for w in curve.windows(2) {
+        if let [a, b] = w
+            && x <= b.0
+        {
+            let t = if b.0 > a.0 {
+                (x - a.0) / (b.0 - a.0)
+            } else {
+                1.0
+            };
+            return a.1 + t * (b.1 - a.1);
+        }
+    }
+    last.1
+}
+
+/// One label's curve: grid, mean, lower and upper bounds, and the number of runs.
+pub struct Band {
+    /// Legend label.
+    pub label: String,
+    /// Runs averaged.
+    pub runs: usize,
+    /// `(x, mean, low, high)`.
+    pub points: Vec<(f64, f64, f64, f64)>,
+}
+
+/// Mean and 95 % interval over `curves` on a common grid (the steps all runs reached).
+pub fn band(label: String, curves: &[Vec<(f64, f64)>]) -> Band {
+    let lo = curves
+        .iter()
+        .filter_map(|c| c.first().map(|p| p.0))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let hi = curves
+        .iter()
+        .filter_map(|c| c.last().map(|p| p.0))
+        .fold(f64::INFINITY, f64::min);
+    let xs: Vec<f64> = if hi > lo {
+        (0..GRID)
+            .map(|i| lo + (hi - lo) * i as f64 / (GRID - 1) as f64)
+            .collect()
+    } else {
+        vec![lo]
+    };
+    let points = xs
+        .into_iter()
+        .map(|x| {
+            let ys: Vec<f64> = curves.iter().map(|c| interp(c, x)).collect();
+            let (m, h) = mean_ci95(&ys);
+            (x, m, m - h, m + h)
+        })
+        .collect();
+    Band {
+        label,
+        runs: curves.len(),
+        points,
+    }
+}
+
+/// The `(env_steps, eval_return)` points of a run.
+fn eval_curve(dir: &Path) -> Result<Vec<(f64, f64)>> {
+    let m = Metrics::load(dir)?;
+    let (sx, sy) = (m.column(dir, "env_steps")?, m.column(dir, "eval_return")?);
+    let mut pts: Vec<(f64, f64)> = m
+        .rows
+        .iter()
+        .filter_map(
+            |r| match (r.get(sx).copied().flatten(), r.get(sy).copied().flatten()) {
+                (Some(x), Some(y)) => Some((x, y)),
+                _ => None,
+            },
+        )
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    if pts.is_empty() {
+        return Err(CliError::run_dir(
+            dir,
+            "no evaluation in metrics.csv (train longer or lower --eval-every)",
+        ));
+    }
+    Ok(pts)
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+fn draw_curves<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    bands: &[Band],
+    title: &str,
+) -> std::result::Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let all = bands.iter().flat_map(|b| b.points.iter());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, _, lo, hi) in all {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        if lo.is_finite() && hi.is_finite() {
+            y0 = y0.min(lo);
+            y1 = y1.max(hi);
+        }
+    }
+    x0 = x0.min(0.0);
+    if x1.partial_cmp(&x0) != Some(std::cmp::Ordering::Greater) {
+        x1 = x0 + 1.0;
+    }
+    if y1.partial_cmp(&y0) != Some(std::cmp::Ordering::Greater) {
+        (y0, y1) = (y0 - 1.0, y0 + 1.0);
+    }
+    let pad = 0.05 * (y1 - y0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT, 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("env steps")
+        .y_desc("evaluation return")
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(e)?;
+    for (i, b) in bands.iter().enumerate() {
+        let color = COLORS[i % COLORS.len()];
+        if b.runs > 1 {
+            let mut poly: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, p.3)).collect();
+            poly.extend(b.points.iter().rev().map(|p| (p.0, p.2)));
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, color.mix(0.2).filled())))
+                .map_err(e)?;
+        }
+        let label = format!("{} (n={})", b.label, b.runs);
+        chart
+            .draw_series(LineSeries::new(
+                b.points.iter().map(|p| (p.0, p.1)),
+                color.stroke_width(2),
+            ))
+            .map_err(e)?
+            .label(label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// `zoac plot RUN... --out FILE`: evaluation return against env steps, the mean and 95 %
+/// interval over the runs sharing a label (`<env> <policy> <algo>`, or `labels`).
+///
+/// # Errors
+/// Unreadable runs, runs without evaluations, a bad output name, drawing failures.
+pub fn plot(runs: &[std::path::PathBuf], out: &Path, title: Option<&str>) -> Result<()> {
+    let format = format_of(out)?;
+    if runs.is_empty() {
+        return Err(CliError::invalid(
+            "RUN",
+            "(none)",
+            "give at least one run directory",
+        ));
+    }
+    let mut groups: Vec<(String, Vec<Curve>)> = Vec::new();
+    for dir in runs {
+        let label = rundir::load_config(dir)?.label();
+        let curve = eval_curve(dir)?;
+        match groups.iter_mut().find(|g| g.0 == label) {
+            Some(g) => g.1.push(curve),
+            None => groups.push((label, vec![curve])),
+        }
+    }
+    let bands: Vec<Band> = groups.into_iter().map(|(l, c)| band(l, &c)).collect();
+    ensure_font(out)?;
+    let title = title.unwrap_or("learning curves (mean, 95 % interval over runs)");
+    let size = (1000, 640);
+    match format {
+        Format::Png => draw_curves(
+            BitMapBackend::new(out, size).into_drawing_area(),
+            &bands,
+            title,
+        ),
+        Format::Svg => draw_curves(
+            SVGBackend::new(out, size).into_drawing_area(),
+            &bands,
+            title,
+        ),
+    }
+    .map_err(plot_err(out))?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// The action map and trajectories of `plot-policy`.
+struct PolicyMap {
+    x: (f64, f64),
+    y: (f64, f64),
+    cells: (usize, usize),
+    /// Row-major (y outer), first action, in [-1, 1] after scaling to the bounds.
+    values: Vec<f64>,
+    trajectories: Vec<Vec<(f64, f64)>>,
+    names: (String, String),
+    title: String,
+}
+
+fn color_of(v: f64) -> RGBColor {
+    // Blue (-1) through white (0) to red (+1).
+    let v = v.clamp(-1.0, 1.0);
+    let (r, g, b) = if v < 0.0 {
+        let t = 1.0 + v;
+        (t, t, 1.0)
+    } else {
+        let t = 1.0 - v;
+        (1.0, t, t)
+    };
+    RGBColor((r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8)
+}
+
+fn draw_map<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    map: &PolicyMap,
+) -> std::result::Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(&map.title, (FONT, 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(map.x.0..map.x.1, map.y.0..map.y.1)
+        .map_err(e)?;
+    let (nx, ny) = map.cells;
+    let (dx, dy) = (
+        (map.x.1 - map.x.0) / nx as f64,
+        (map.y.1 - map.y.0) / ny as f64,
+    );
+    chart
+        .draw_series((0..ny).flat_map(|j| {
+            (0..nx).map(move |i| {
+                let v = map.values.get(j * nx + i).copied().unwrap_or(0.0);
+                let (x, y) = (map.x.0 + i as f64 * dx, map.y.0 + j as f64 * dy);
+                Rectangle::new([(x, y), (x + dx, y + dy)], color_of(v).filled())
+            })
+        }))
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(map.names.0.as_str())
+        .y_desc(map.names.1.as_str())
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(e)?;
+    for t in &map.trajectories {
+        chart
+            .draw_series(LineSeries::new(t.iter().copied(), BLACK.stroke_width(2)))
+            .map_err(e)?;
+        if let Some(&start) = t.first() {
+            chart
+                .draw_series(std::iter::once(Circle::new(start, 4, BLACK.filled())))
+                .map_err(e)?;
+        }
+    }
+    root.present().map_err(e)
+}
+
+/// `zoac plot-policy RUN --out FILE`: for a task with two observations and finite observation
+/// bounds (MountainCarContinuous-v0: position × velocity), the policy's first action over a
+/// grid of observations (blue −max … red +max), with `trajectories` evaluation episodes drawn.
+///
+/// # Errors
+/// A task that is not two-dimensional, unreadable runs, drawing failures.
+pub fn plot_policy(dir: &Path, out: &Path, best: bool, trajectories: usize) -> Result<()> {
+    let format = format_of(out)?;
+    let run = Loaded::new(dir, best)?;
+    let mut env: Box<dyn Env> = run.task.make()?;
+    let space = env.observation_space();
+    let (Some(&x0), Some(&x1), Some(&y0), Some(&y1)) = (
+        space.low.first(),
+        space.high.first(),
+        space.low.get(1),
+        space.high.get(1),
+    ) else {
+        return Err(CliError::invalid(
+            "env",
+            &run.cfg.env,
+            "plot-policy needs a task with two observations (MountainCarContinuous-v0)",
+        ));
+    };
+    if env.obs_dim() != 2 || ![x0, x1, y0, y1].iter().all(|v| v.is_finite()) {
+        return Err(CliError::invalid(
+            "env",
+            &run.cfg.env,
+            "plot-policy needs a task with two bounded observations (MountainCarContinuous-v0)",
+        ));
+    }
+    let mut policy: Box<dyn Policy> = run.saved.to_policy()?;
+    let norm = &run.saved.normalizer;
+    let aspace = env.action_space();
+    let (lo, hi) = (
+        aspace.low.first().copied().unwrap_or(-1.0),
+        aspace.high.first().copied().unwrap_or(1.0),
+    );
+    let (mid, half) = if lo.is_finite() && hi.is_finite() && hi > lo {
+        ((hi + lo) / 2.0, (hi - lo) / 2.0)
+    } else {
+        (0.0, 1.0)
+    };
+    let cells = (160usize, 120usize);
+    let mut values = Vec::with_capacity(cells.0 * cells.1);
+    let (mut raw, mut nobs, mut act) = ([0.0; 2], [0.0; 2], vec![0.0; env.act_dim()]);
+    for j in 0..cells.1 {
+        for i in 0..cells.0 {
+            raw[0] = x0 + (x1 - x0) * (i as f64 + 0.5) / cells.0 as f64;
+            raw[1] = y0 + (y1 - y0) * (j as f64 + 0.5) / cells.1 as f64;
+            norm.normalize(&raw, &mut nobs)?;
+            policy.reset();
+            policy.act(&nobs, &mut act)?;
+            values.push((act.first().copied().unwrap_or(0.0) - mid) / half);
+        }
+    }
+    let seed = run.cfg.train.seed;
+    let mut paths = Vec::new();
+    for k in 0..trajectories as u64 {
+        let mut path = Vec::new();
+        env.reset(
+            Some(derive_seed(seed, Stream::EvalReset, k, 0, 0)),
+            &mut raw,
+        )?;
+        policy.reset();
+        path.push((raw[0], raw[1]));
+        for _ in 0..run.max_steps {
+            norm.normalize(&raw, &mut nobs)?;
+            policy.act(&nobs, &mut act)?;
+            let st = env.step(&act, &mut raw)?;
+            path.push((raw[0], raw[1]));
+            if st.done() {
+                break;
+            }
+        }
+        paths.push(path);
+    }
+    let map = PolicyMap {
+        x: (x0, x1),
+        y: (y0, y1),
+        cells,
+        values,
+        trajectories: paths,
+        names: ("position".into(), "velocity".into()),
+        title: format!(
+            "{} {} {}: action (blue −, red +) and {trajectories} trajectories",
+            run.cfg.env,
+            run.cfg.policy.kind(),
+            run.cfg.train.algorithm.name()
+        ),
+    };
+    ensure_font(out)?;
+    let size = (900, 700);
+    match format {
+        Format::Png => draw_map(BitMapBackend::new(out, size).into_drawing_area(), &map),
+        Format::Svg => draw_map(SVGBackend::new(out, size).into_drawing_area(), &map),
+    }
+    .map_err(plot_err(out))?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::*;
+
+    #[test]
+    fn interval_and_interpolation() {
+        let (m, h) = mean_ci95(&[1.0, 2.0, 3.0]);
+        assert!((m - 2.0).abs() < 1e-12);
+        // sd = 1, se = 1/sqrt(3), t(2) = 4.303.
+        assert!((h - 4.303 / 3f64.sqrt()).abs() < 1e-9);
+        assert_eq!(mean_ci95(&[5.0]), (5.0, 0.0));
+        let c = [(0.0, 0.0), (10.0, 10.0), (20.0, 0.0)];
+        assert_eq!(interp(&c, 5.0), 5.0);
+        assert_eq!(interp(&c, 15.0), 5.0);
+        assert_eq!(interp(&c, -1.0), 0.0);
+        assert_eq!(interp(&c, 99.0), 0.0);
+        let b = band("x".into(), &[c.to_vec(), vec![(0.0, 2.0), (20.0, 2.0)]]);
+        assert_eq!(b.points.len(), GRID);
+        let mid = b.points[GRID / 2];
+        assert!(mid.2 <= mid.1 && mid.1 <= mid.3);
+    }
+}

@@ -1,0 +1,328 @@
+//! The run directory: file names, `metrics.csv`, `summary.json`, and reading a finished run.
+
+use crate::config::RunConfig;
+use crate::error::{CliError, Result};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use zoac_core::IterReport;
+use zoac_policies::SavedPolicy;
+
+/// `config.toml`: the fully resolved config.
+pub const CONFIG: &str = "config.toml";
+/// `metrics.csv`: one row per iteration.
+pub const METRICS: &str = "metrics.csv";
+/// `checkpoint.json`: the trainer's state, for `--resume`.
+pub const CHECKPOINT: &str = "checkpoint.json";
+/// `policy_final.json`: the policy at the end.
+pub const POLICY_FINAL: &str = "policy_final.json";
+/// `policy_best.json`: the policy at its best evaluation.
+pub const POLICY_BEST: &str = "policy_best.json";
+/// `summary.json`.
+pub const SUMMARY: &str = "summary.json";
+
+/// The columns of `metrics.csv`.
+pub const METRICS_HEADER: &str =
+    "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,steps_per_s";
+
+/// The versions recorded in `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Versions {
+    /// This command's version.
+    pub zoac: String,
+    /// Checkpoint format.
+    pub checkpoint_format: u32,
+    /// Saved-policy format.
+    pub saved_policy_format: u32,
+}
+
+impl Versions {
+    /// The versions of this build.
+    pub fn current() -> Self {
+        Versions {
+            zoac: env!("CARGO_PKG_VERSION").to_string(),
+            checkpoint_format: zoac_core::trainer::CHECKPOINT_FORMAT,
+            saved_policy_format: zoac_policies::SAVED_POLICY_FORMAT,
+        }
+    }
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Task id.
+    pub env: String,
+    /// Policy kind.
+    pub policy: String,
+    /// Algorithm name.
+    pub algorithm: String,
+    /// Run seed.
+    pub seed: u64,
+    /// `false` when stopped early (Ctrl-C).
+    pub completed: bool,
+    /// Why training stopped.
+    pub stop_reason: String,
+    /// Iterations done.
+    pub iterations: u64,
+    /// Training env steps done.
+    pub env_steps: u64,
+    /// Wall time of the run (all sessions), seconds.
+    pub wall_time_s: f64,
+    /// `env_steps / wall_time_s`.
+    pub steps_per_s: f64,
+    /// Best mean evaluation return (training evaluations and the final one).
+    pub best_eval_return: Option<f64>,
+    /// Mean return of the final evaluation.
+    pub final_eval_return: f64,
+    /// Episodes per evaluation.
+    pub eval_episodes: usize,
+    /// Versions.
+    pub versions: Versions,
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// One `metrics.csv` row for a report.
+pub fn metrics_row(r: &IterReport) -> String {
+    let sps = if r.iter_time_s > 0.0 {
+        r.iter_steps as f64 / r.iter_time_s
+    } else {
+        0.0
+    };
+    format!(
+        "{},{},{},{},{},{},{},{}\n",
+        r.iteration,
+        r.env_steps,
+        r.wall_time_s,
+        opt(r.train_return),
+        opt(r.eval_return),
+        opt(r.critic_loss),
+        r.grad_norm,
+        sps
+    )
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+///
+/// # Errors
+/// [`CliError::Io`].
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    zoac_core::trainer::write_atomic(path, bytes).map_err(CliError::io(path))
+}
+
+/// Keeps the header and the rows of iterations `<= iteration` (rows written after the last
+/// checkpoint, before a crash, are dropped so that a resumed run does not duplicate them).
+/// Creates the file with its header when missing.
+///
+/// # Errors
+/// I/O failures.
+pub fn truncate_metrics(path: &Path, iteration: u64) -> Result<()> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        Err(e) => return Err(CliError::io(path)(e)),
+    };
+    let mut out = String::with_capacity(text.len());
+    out.push_str(METRICS_HEADER);
+    out.push('\n');
+    for line in text.lines().skip(1) {
+        let it = line.split(',').next().and_then(|s| s.parse::<u64>().ok());
+        if it.is_some_and(|i| i <= iteration) {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    write_atomic(path, out.as_bytes())
+}
+
+/// Appends rows to `metrics.csv`, flushing each.
+pub struct MetricsWriter {
+    path: PathBuf,
+    file: std::fs::File,
+}
+
+impl MetricsWriter {
+    /// Opens `path` for appending.
+    ///
+    /// # Errors
+    /// I/O failures.
+    pub fn append(path: &Path) -> Result<Self> {
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .create(true)
+            .open(path)
+            .map_err(CliError::io(path))?;
+        Ok(MetricsWriter {
+            path: path.to_path_buf(),
+            file,
+        })
+    }
+
+    /// Writes one report's row.
+    ///
+    /// # Errors
+    /// I/O failures, as the engine's error (observers report those).
+    pub fn write(&mut self, r: &IterReport) -> zoac_core::Result<()> {
+        self.file
+            .write_all(metrics_row(r).as_bytes())
+            .and_then(|()| self.file.flush())
+            .map_err(|source| zoac_core::Error::Io {
+                path: self.path.display().to_string(),
+                source,
+            })
+    }
+}
+
+/// A `metrics.csv`, parsed: `(column names, rows)` with empty cells as `None`.
+pub struct Metrics {
+    /// Column names.
+    pub columns: Vec<String>,
+    /// Rows.
+    pub rows: Vec<Vec<Option<f64>>>,
+}
+
+impl Metrics {
+    /// Reads `metrics.csv` from a run directory.
+    ///
+    /// # Errors
+    /// A missing file or a cell that is not a number.
+    pub fn load(dir: &Path) -> Result<Self> {
+        let path = dir.join(METRICS);
+        let text = std::fs::read_to_string(&path).map_err(CliError::io(&path))?;
+        let mut lines = text.lines();
+        let columns: Vec<String> = lines
+            .next()
+            .unwrap_or_default()
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .collect();
+        let mut rows = Vec::new();
+        for (n, line) in lines.enumerate() {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let row = line
+                .split(',')
+                .map(|c| {
+                    let c = c.trim();
+                    if c.is_empty() {
+                        Ok(None)
+                    } else {
+                        c.parse::<f64>().map(Some).map_err(|_| {
+                            CliError::run_dir(
+                                dir,
+                                format!("{METRICS} line {}: `{c}` is not a number", n + 2),
+                            )
+                        })
+                    }
+                })
+                .collect::<Result<Vec<_>>>()?;
+            rows.push(row);
+        }
+        Ok(Metrics { columns, rows })
+    }
+
+    /// The index of a column.
+    ///
+    /// # Errors
+    /// A missing column.
+    pub fn column(&self, dir: &Path, name: &str) -> Result<usize> {
+        self.columns
+            .iter()
+            .position(|c| c == name)
+            .ok_or_else(|| CliError::run_dir(dir, format!("{METRICS} has no `{name}` column")))
+    }
+}
+
+/// Reads a run directory's resolved config.
+///
+/// # Errors
+/// A missing or broken `config.toml`.
+pub fn load_config(dir: &Path) -> Result<RunConfig> {
+    let path = dir.join(CONFIG);
+    if !path.is_file() {
+        return Err(CliError::run_dir(
+            dir,
+            format!("no {CONFIG} (not a run directory?)"),
+        ));
+    }
+    RunConfig::load(&path)
+}
+
+/// Reads a run directory's final (or best) policy.
+///
+/// # Errors
+/// A missing or broken policy file.
+pub fn load_policy(dir: &Path, best: bool) -> Result<SavedPolicy> {
+    let name = if best { POLICY_BEST } else { POLICY_FINAL };
+    let path = dir.join(name);
+    if !path.is_file() {
+        return Err(CliError::run_dir(
+            dir,
+            format!("no {name} (has the run finished?)"),
+        ));
+    }
+    Ok(SavedPolicy::load(&path)?)
+}
+
+/// `YYYYmmdd-HHMMSS` (UTC) of the current time.
+pub fn timestamp() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    let (y, m, d) = civil_from_days(days as i64);
+    format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        (rem % 3600) / 60,
+        rem % 60
+    )
+}
+
+/// Gregorian date of a day count since 1970-01-01 (Howard Hinnant's algorithm).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+    use super::*;
+
+    #[test]
+    fn dates() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(19_723), (2024, 1, 1));
+        assert_eq!(civil_from_days(11_016), (2000, 2, 29));
+    }
+
+    #[test]
+    fn truncation_drops_rows_after_the_checkpoint() {
+        let dir = std::env::temp_dir().join(format!("zoac-cli-trunc-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(METRICS);
+        std::fs::write(
+            &p,
+            format!("{METRICS_HEADER}\n1,10,0.1,,,,0,1\n2,20,0.2,,,,0,1\n3,30,0.3,,,,0,1\n"),
+        )
+        .unwrap();
+        truncate_metrics(&p, 2).unwrap();
+        let t = std::fs::read_to_string(&p).unwrap();
+        assert_eq!(t.lines().count(), 3);
+        assert!(!t.contains("\n3,"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -1,0 +1,269 @@
+//! `zoac train`: resolve the config, make the run directory, train with a progress bar,
+//! checkpoint, and write the policies and the summary. Also `--resume`.
+
+use crate::config::{Overrides, RunConfig};
+use crate::error::{CliError, Result};
+use crate::rundir::{self, MetricsWriter, Summary, Versions};
+use crate::tasks::Setup;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use zoac_core::{Checkpoint, Control, IterReport, MlpCritic, RunLimits, StopReason, Trainer};
+use zoac_policies::SavedPolicy;
+
+/// What `zoac train` was asked.
+#[derive(Clone, Debug, Default)]
+pub struct TrainRequest {
+    /// `--config FILE`.
+    pub config: Option<PathBuf>,
+    /// Flag overrides.
+    pub overrides: Overrides,
+    /// `--seeds`: one run per seed.
+    pub seeds: Vec<u64>,
+    /// `--out DIR`.
+    pub out: Option<PathBuf>,
+    /// `--resume DIR`.
+    pub resume: Option<PathBuf>,
+    /// `--quiet`.
+    pub quiet: bool,
+}
+
+/// Runs `zoac train`. `stop` is set by Ctrl-C.
+///
+/// # Errors
+/// Any invalid setting (before anything is written), task or training failures.
+pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>) -> Result<()> {
+    if let Some(dir) = &req.resume {
+        if let Some(flag) = req.overrides.first_set() {
+            return Err(CliError::invalid(
+                flag,
+                "(given)",
+                "cannot be changed on --resume (only --steps, --checkpoint-every, --threads and --quiet can)",
+            ));
+        }
+        if req.config.is_some() || !req.seeds.is_empty() || req.out.is_some() {
+            return Err(CliError::invalid(
+                "--resume",
+                dir.display(),
+                "cannot be combined with --config, --seeds or --out",
+            ));
+        }
+        let mut cfg = rundir::load_config(dir)?;
+        if let Some(s) = req.overrides.steps {
+            cfg.steps = s;
+        }
+        if let Some(c) = req.overrides.checkpoint_every {
+            cfg.checkpoint_every = c;
+        }
+        cfg.validate()?;
+        let setup = Setup::new(&cfg)?;
+        return run_one(&cfg, setup, dir, true, req.quiet, stop);
+    }
+    let mut base = match &req.config {
+        Some(p) => RunConfig::load(p)?,
+        None => RunConfig::default(),
+    };
+    req.overrides.apply(&mut base)?;
+    let seeds = if req.seeds.is_empty() {
+        vec![base.train.seed]
+    } else {
+        req.seeds.clone()
+    };
+    // Validate every run (and build its task and policy) before writing anything.
+    let mut runs = Vec::with_capacity(seeds.len());
+    for &seed in &seeds {
+        let mut cfg = base.clone();
+        cfg.train.seed = seed;
+        cfg.validate()?;
+        let setup = Setup::new(&cfg)?;
+        runs.push((cfg, setup));
+    }
+    let stamp = rundir::timestamp();
+    let several = runs.len() > 1;
+    for (cfg, setup) in runs {
+        if stop.load(Ordering::SeqCst) {
+            break;
+        }
+        let name = format!("{}-seed{}-{stamp}", cfg.run_name(), cfg.train.seed);
+        let dir = match (&req.out, several) {
+            (Some(out), false) => out.clone(),
+            (Some(out), true) => out.join(format!("seed{}", cfg.train.seed)),
+            (None, _) => Path::new("runs").join(name),
+        };
+        prepare_new_dir(&dir)?;
+        run_one(&cfg, setup, &dir, false, req.quiet, stop)?;
+    }
+    Ok(())
+}
+
+/// Creates a fresh run directory; refuses one that already holds a run.
+fn prepare_new_dir(dir: &Path) -> Result<()> {
+    if dir.join(rundir::CHECKPOINT).exists() || dir.join(rundir::CONFIG).exists() {
+        return Err(CliError::run_dir(
+            dir,
+            "already holds a run; use --resume to continue it or choose another --out",
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(CliError::io(dir))
+}
+
+fn progress_bar(cfg: &RunConfig, quiet: bool, start: u64) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(cfg.steps);
+    let style = ProgressStyle::with_template(
+        "{prefix} [{bar:30}] {human_pos}/{human_len} steps · {per_sec} · ETA {eta} · {msg}",
+    )
+    .map(|s| s.progress_chars("=> "));
+    if let Ok(s) = style {
+        pb.set_style(s);
+    }
+    pb.set_prefix(format!("seed {}", cfg.train.seed));
+    pb.set_position(start.min(cfg.steps));
+    pb.reset_eta();
+    pb.set_message("eval —");
+    pb
+}
+
+fn run_one(
+    cfg: &RunConfig,
+    setup: Setup,
+    dir: &Path,
+    resume: bool,
+    quiet: bool,
+    stop: &Arc<AtomicBool>,
+) -> Result<()> {
+    let ckpt_path = dir.join(rundir::CHECKPOINT);
+    let metrics_path = dir.join(rundir::METRICS);
+    let Setup {
+        task,
+        policy,
+        action_space,
+        ..
+    } = setup;
+    let mut trainer: Trainer<_, _, MlpCritic> = if resume {
+        if !ckpt_path.is_file() {
+            return Err(CliError::run_dir(
+                dir,
+                format!("no {} to resume from", rundir::CHECKPOINT),
+            ));
+        }
+        let ckpt = Checkpoint::<MlpCritic>::load(&ckpt_path)?;
+        if ckpt.config != cfg.train {
+            return Err(zoac_core::Error::CheckpointMismatch(format!(
+                "the [train] settings of {} differ from those in {}",
+                rundir::CONFIG,
+                ckpt_path.display()
+            ))
+            .into());
+        }
+        let t = Trainer::resume(ckpt, task, policy.clone())?;
+        rundir::truncate_metrics(&metrics_path, t.iteration())?;
+        t
+    } else {
+        let t = Trainer::new(cfg.train.clone(), task, policy.clone())?;
+        rundir::write_atomic(&dir.join(rundir::CONFIG), cfg.to_toml()?.as_bytes())?;
+        rundir::write_atomic(
+            &metrics_path,
+            format!("{}\n", rundir::METRICS_HEADER).as_bytes(),
+        )?;
+        t
+    };
+    let mut metrics = MetricsWriter::append(&metrics_path)?;
+    let pb = progress_bar(cfg, quiet, trainer.env_steps());
+    let log_lines = !quiet && pb.is_hidden();
+    let (seed, steps) = (cfg.train.seed, cfg.steps);
+    let mut observer = |r: &IterReport| -> zoac_core::Result<Control> {
+        metrics.write(r)?;
+        pb.set_position(r.env_steps.min(steps));
+        if let Some(e) = r.eval_return {
+            pb.set_message(format!("eval {e:.1}"));
+            if log_lines {
+                eprintln!(
+                    "seed {seed}: iteration {}, {} steps, eval return {e:.2}",
+                    r.iteration, r.env_steps
+                );
+            }
+        }
+        Ok(Control::Continue)
+    };
+    let limits = RunLimits {
+        max_env_steps: Some(cfg.steps),
+        checkpoint_every: cfg.checkpoint_every,
+        checkpoint_path: Some(ckpt_path.clone()),
+        stop: Some(Arc::clone(stop)),
+        ..RunLimits::default()
+    };
+    let reason = trainer.run(&limits, &mut [&mut observer]);
+    pb.finish_and_clear();
+    let reason = reason?;
+    // Final evaluation, policies, summary.
+    let rets = trainer.evaluate()?;
+    let final_eval = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
+    let spec = cfg.policy.clone();
+    let final_policy = trainer.policy()?;
+    let saved_final = SavedPolicy::from_policy(
+        spec.clone(),
+        &*final_policy,
+        action_space.clone(),
+        trainer.normalizer().clone(),
+    )?;
+    saved_final.save(dir.join(rundir::POLICY_FINAL))?;
+    let saved_best = match trainer.best() {
+        Some((best, theta, norm)) if best >= final_eval => {
+            let mut p = policy.clone();
+            p.set_params(theta)?;
+            SavedPolicy::from_policy(spec, &*p, action_space, norm.clone())?
+        }
+        _ => saved_final.clone(),
+    };
+    saved_best.save(dir.join(rundir::POLICY_BEST))?;
+    let best_eval = trainer.best().map_or(final_eval, |b| b.0.max(final_eval));
+    let wall = trainer.wall_time_s();
+    let interrupted = reason == StopReason::Requested;
+    let summary = Summary {
+        env: cfg.env.clone(),
+        policy: cfg.policy.kind().to_string(),
+        algorithm: cfg.train.algorithm.name().to_string(),
+        seed,
+        completed: !interrupted,
+        stop_reason: format!("{reason:?}"),
+        iterations: trainer.iteration(),
+        env_steps: trainer.env_steps(),
+        wall_time_s: wall,
+        steps_per_s: if wall > 0.0 {
+            trainer.env_steps() as f64 / wall
+        } else {
+            0.0
+        },
+        best_eval_return: Some(best_eval),
+        final_eval_return: final_eval,
+        eval_episodes: rets.len(),
+        versions: Versions::current(),
+    };
+    let json = serde_json::to_vec_pretty(&summary)
+        .map_err(|e| CliError::run_dir(dir, format!("cannot write summary: {e}")))?;
+    rundir::write_atomic(&dir.join(rundir::SUMMARY), &json)?;
+    if interrupted {
+        eprintln!(
+            "interrupted: checkpoint written; continue with `zoac train --resume {}`",
+            dir.display()
+        );
+    }
+    if !quiet {
+        println!(
+            "{}: {} iterations, {} steps in {:.1} s ({:.0} steps/s); final eval return {:.2}, best {:.2}",
+            dir.display(),
+            summary.iterations,
+            summary.env_steps,
+            summary.wall_time_s,
+            summary.steps_per_s,
+            final_eval,
+            best_eval
+        );
+    }
+    Ok(())
+}
