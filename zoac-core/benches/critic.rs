@@ -5,7 +5,9 @@
 //! (a) `fit` samples/s (rows × epochs / time) and achieved GFLOP/s at the paper's shapes for
 //! Hopper, HalfCheetah and Ant; (b) `values` samples/s; (c) nalgebra `gemm` GFLOP/s at the
 //! critic's shapes (f32 and f64, plain and with a transposed operand), and the cost of tanh.
-//! Every figure is the median of several repetitions timed with `Instant`.
+//! Every figure is the median of several repetitions timed with `Instant`; the best
+//! repetition is printed next to it (on a shared machine the best is the better estimate of
+//! what the code can do, the median of what it did).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::{DMatrix, DMatrixView};
@@ -20,17 +22,18 @@ fn median(mut xs: Vec<f64>) -> f64 {
     xs[xs.len() / 2]
 }
 
-/// Median seconds of `f` over `reps` repetitions, after one warm-up call.
-fn time(reps: usize, mut f: impl FnMut()) -> f64 {
+/// (median, best) seconds of `f` over `reps` repetitions, after one warm-up call.
+fn time(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
     f();
-    let ts = (0..reps)
+    let ts: Vec<f64> = (0..reps)
         .map(|_| {
             let t = Instant::now();
             f();
             t.elapsed().as_secs_f64()
         })
         .collect();
-    median(ts)
+    let best = ts.iter().copied().fold(f64::INFINITY, f64::min);
+    (median(ts), best)
 }
 
 fn data(rows: usize, d: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
@@ -43,7 +46,14 @@ fn data(rows: usize, d: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
     (obs, targets)
 }
 
-fn bench_fit(name: &str, obs_dim: usize, rows: usize, epochs: usize, minibatches: usize) {
+/// Returns the fit's (median, best) GFLOP/s.
+fn bench_fit(
+    name: &str,
+    obs_dim: usize,
+    rows: usize,
+    epochs: usize,
+    minibatches: usize,
+) -> (f64, f64) {
     let cfg = MlpCriticConfig {
         epochs,
         minibatches,
@@ -52,107 +62,96 @@ fn bench_fit(name: &str, obs_dim: usize, rows: usize, epochs: usize, minibatches
     let mut c = MlpCritic::<f32>::new(obs_dim, &cfg, &mut ZRng::seed_from_u64(1)).unwrap();
     let (obs, targets) = data(rows, obs_dim, 2);
     let mut rng = ZRng::seed_from_u64(3);
-    let reps = if rows > 10_000 { 5 } else { 11 };
-    let t = time(reps, || {
+    let reps = if rows > 10_000 { 7 } else { 21 };
+    let (t, tb) = time(reps, || {
         black_box(c.fit(&obs, &targets, &mut rng).unwrap());
     });
     let samples = (rows * epochs) as f64;
-    let gflops = c.flops_per_sample_fit() * samples / t / 1e9;
+    let fl = c.flops_per_sample_fit() * samples / 1e9;
     let mut out = vec![0.0; rows];
-    let tv = time(reps, || {
+    let (tv, tvb) = time(reps, || {
         c.values(&obs, &mut out).unwrap();
         black_box(&out);
     });
-    let gflops_v = c.flops_per_sample_forward() * rows as f64 / tv / 1e9;
+    let flv = c.flops_per_sample_forward() * rows as f64 / 1e9;
     println!(
-        "{name:<12} {obs_dim:>4} {rows:>6} {epochs:>2} {minibatches:>3} {:>6} | {:>8.2} ms {:>10.0} {:>6.1} | {:>7.2} ms {:>10.0} {:>6.1}",
+        "{name:<12} {obs_dim:>4} {rows:>6} {epochs:>2} {minibatches:>3} {:>6} | {:>8.2} {:>8.2} {:>9.0} {:>9.0} {:>6.1} {:>6.1} | {:>7.2} {:>7.2} {:>9.0} {:>9.0} {:>6.1} {:>6.1}",
         rows.div_ceil(minibatches),
         t * 1e3,
+        tb * 1e3,
         samples / t,
-        gflops,
+        samples / tb,
+        fl / t,
+        fl / tb,
         tv * 1e3,
+        tvb * 1e3,
         rows as f64 / tv,
-        gflops_v,
+        rows as f64 / tvb,
+        flv / tv,
+        flv / tvb,
     );
+    (fl / t, fl / tb)
 }
 
-/// Best-of-median GFLOP/s of `C (m × n) = A (m × k) · B (k × n)`; `b_transposed` feeds B as a
-/// transposed view of an `n × k` column-major matrix, as the critic's `δ Aᵀ` does.
-fn bench_gemm<T>(label: &str, m: usize, k: usize, n: usize, b_transposed: bool)
+/// (median, best) GFLOP/s of `C (m × n) = A (m × k) · B (k × n)`. `a_t` / `b_t` feed A / B
+/// as a transposed (strided) view of a column-major `k × m` / `n × k` matrix, as the critic's
+/// `Wᵀ δ` / `δ Aᵀ` do.
+fn bench_gemm<T>(label: &str, m: usize, k: usize, n: usize, a_t: bool, b_t: bool) -> (f64, f64)
 where
     T: nalgebra::RealField + Copy + From<f32>,
 {
-    let a = DMatrix::<T>::from_fn(m, k, |i, j| T::from(((i * 7 + j * 3) % 13) as f32 / 13.0));
-    let b_store = if b_transposed {
-        DMatrix::<T>::from_fn(n, k, |i, j| T::from(((i * 5 + j) % 11) as f32 / 11.0))
-    } else {
-        DMatrix::<T>::from_fn(k, n, |i, j| T::from(((i * 5 + j) % 11) as f32 / 11.0))
+    let fill = |r: usize, c: usize| {
+        DMatrix::<T>::from_fn(r, c, |i, j| T::from(((i * 7 + j * 3) % 13) as f32 / 13.0))
     };
+    let a_store = if a_t { fill(k, m) } else { fill(m, k) };
+    let b_store = if b_t { fill(n, k) } else { fill(k, n) };
     let mut c = DMatrix::<T>::zeros(m, n);
-    let reps = 21;
-    let t = time(reps, || {
-        if b_transposed {
-            let bt = DMatrixView::from_slice_with_strides(b_store.as_slice(), k, n, n, 1);
-            c.gemm(T::one(), &a, &bt, T::zero());
+    let (t, tb) = time(41, || {
+        let a = if a_t {
+            DMatrixView::from_slice_with_strides(a_store.as_slice(), m, k, k, 1)
         } else {
-            c.gemm(T::one(), &a, &b_store, T::zero());
-        }
+            DMatrixView::from_slice_with_strides(a_store.as_slice(), m, k, 1, m)
+        };
+        let b = if b_t {
+            DMatrixView::from_slice_with_strides(b_store.as_slice(), k, n, n, 1)
+        } else {
+            DMatrixView::from_slice_with_strides(b_store.as_slice(), k, n, 1, k)
+        };
+        c.gemm(T::one(), &a, &b, T::zero());
         black_box(&c);
     });
-    let flops = 2.0 * (m * k * n) as f64;
+    let gflop = 2.0 * (m * k * n) as f64 / 1e9;
     println!(
-        "{label:<26} {m:>5}×{k:>4}×{n:>5} {:>8.1} µs {:>7.1} GFLOP/s",
+        "{label:<26} {m:>5}×{k:>4}×{n:>5} {:>8.1} µs {:>7.1} {:>7.1}",
         t * 1e6,
-        flops / t / 1e9
+        gflop / t,
+        gflop / tb
     );
+    (gflop / t, gflop / tb)
 }
 
-fn bench_tanh() {
-    let n = 256 * 320;
-    let xs: Vec<f32> = (0..n)
-        .map(|i| ((i % 997) as f32 / 997.0 - 0.5) * 6.0)
-        .collect();
-    let mut ys = vec![0.0f32; n];
-    let t = time(21, || {
-        for (y, &x) in ys.iter_mut().zip(&xs) {
-            *y = x.tanh();
+/// (median, best) ns per element of `f` over a 256 × 320 buffer.
+fn bench_elementwise<T: Copy + Default>(label: &str, xs: &[T], f: impl Fn(T) -> T) {
+    let mut ys = vec![T::default(); xs.len()];
+    let (t, tb) = time(41, || {
+        for (y, &x) in ys.iter_mut().zip(xs) {
+            *y = f(x);
         }
         black_box(&ys);
     });
+    let n = xs.len() as f64;
     println!(
-        "f32 tanh                   {:>8.2} ns/element",
-        t * 1e9 / n as f64
-    );
-    let xs: Vec<f64> = xs.iter().map(|&x| f64::from(x)).collect();
-    let mut ys = vec![0.0f64; n];
-    let t = time(21, || {
-        for (y, &x) in ys.iter_mut().zip(&xs) {
-            *y = x.tanh();
-        }
-        black_box(&ys);
-    });
-    println!(
-        "f64 tanh                   {:>8.2} ns/element",
-        t * 1e9 / n as f64
-    );
-    let xs: Vec<f32> = xs.iter().map(|&x| x as f32).collect();
-    let mut ys = vec![0.0f32; n];
-    let t = time(21, || {
-        for (y, &x) in ys.iter_mut().zip(&xs) {
-            *y = zoac_core::mlp_critic::fast_tanh_f32(x);
-        }
-        black_box(&ys);
-    });
-    println!(
-        "f32 fast_tanh_f32 (critic) {:>8.2} ns/element",
-        t * 1e9 / n as f64
+        "{label:<26} {:>8.2} {:>8.2} ns/element",
+        t * 1e9 / n,
+        tb * 1e9 / n
     );
 }
 
 fn main() {
     println!("(a, b) MlpCritic<f32>, hidden (256, 256): fit (M epochs × L minibatches) and values");
+    println!("       times in ms, rates as median and best of the repetitions");
     println!(
-        "{:<12} {:>4} {:>6} {:>2} {:>3} {:>6} | {:>11} {:>10} {:>6} | {:>10} {:>10} {:>6}",
+        "{:<12} {:>4} {:>6} {:>2} {:>3} {:>6} | {:>8} {:>8} {:>9} {:>9} {:>6} {:>6} | {:>7} {:>7} {:>9} {:>9} {:>6} {:>6}",
         "task",
         "obs",
         "rows",
@@ -160,25 +159,72 @@ fn main() {
         "L",
         "batch",
         "fit",
+        "best",
         "samples/s",
+        "best",
         "GFLOP",
+        "best",
         "values",
+        "best",
         "samples/s",
-        "GFLOP"
+        "best",
+        "GFLOP",
+        "best"
     );
-    bench_fit("Hopper", 11, 1280, 3, 4);
-    bench_fit("HalfCheetah", 17, 1280, 3, 12);
-    bench_fit("Ant", 105, 40960, 1, 28);
+    let fits = [
+        bench_fit("Hopper", 11, 1280, 3, 4),
+        bench_fit("HalfCheetah", 17, 1280, 3, 12),
+        bench_fit("Ant", 105, 40960, 1, 28),
+    ];
     println!();
-    println!("(c) nalgebra gemm (matrixmultiply) at the critic's shapes");
-    bench_gemm::<f32>("f32 W·A", 256, 256, 320, false);
-    bench_gemm::<f32>("f32 δ·Aᵀ (strided B)", 256, 320, 256, true);
-    bench_gemm::<f32>("f32 W·X (first, Hopper)", 256, 11, 320, false);
-    bench_gemm::<f32>("f32 δ·Xᵀ (first, Hopper)", 256, 320, 11, true);
-    bench_gemm::<f32>("f32 W·X (first, Ant)", 256, 105, 1463, false);
-    bench_gemm::<f32>("f32 W·A batch 1463", 256, 256, 1463, false);
-    bench_gemm::<f64>("f64 W·A", 256, 256, 320, false);
-    bench_gemm::<f64>("f64 δ·Aᵀ (strided B)", 256, 320, 256, true);
+    println!("(c) nalgebra gemm (matrixmultiply) at the critic's shapes: median and best GFLOP/s");
+    let g = bench_gemm::<f32>("f32 W·A", 256, 256, 320, false, false);
+    bench_gemm::<f32>("f32 δ·Aᵀ (strided B)", 256, 320, 256, false, true);
+    bench_gemm::<f32>("f32 Wᵀ·δ (strided A)", 256, 256, 320, true, false);
+    bench_gemm::<f32>("f32 W·X (first, Hopper)", 256, 11, 320, false, false);
+    bench_gemm::<f32>("f32 δ·Xᵀ (first, Hopper)", 256, 320, 11, false, true);
+    bench_gemm::<f32>("f32 W·X (first, Ant)", 256, 105, 1463, false, false);
+    bench_gemm::<f32>("f32 W·A batch 1463", 256, 256, 1463, false, false);
+    bench_gemm::<f64>("f64 W·A", 256, 256, 320, false, false);
+    bench_gemm::<f64>("f64 δ·Aᵀ (strided B)", 256, 320, 256, false, true);
+    bench_gemm::<f64>("f64 Wᵀ·δ (strided A)", 256, 256, 320, true, false);
     println!();
-    bench_tanh();
+    println!(
+        "critic fit / G (f32 256×256×320): Hopper {:.0} % (best {:.0} %), HalfCheetah {:.0} % ({:.0} %), Ant {:.0} % ({:.0} %)",
+        100.0 * fits[0].0 / g.0,
+        100.0 * fits[0].1 / g.1,
+        100.0 * fits[1].0 / g.0,
+        100.0 * fits[1].1 / g.1,
+        100.0 * fits[2].0 / g.0,
+        100.0 * fits[2].1 / g.1,
+    );
+    println!();
+    println!("element-wise costs (median, best)");
+    let xs: Vec<f32> = (0..256 * 320)
+        .map(|i| ((i % 997) as f32 / 997.0 - 0.5) * 6.0)
+        .collect();
+    bench_elementwise("f32 libm tanh", &xs, f32::tanh);
+    bench_elementwise(
+        "f32 fast_tanh_f32 (critic)",
+        &xs,
+        zoac_core::mlp_critic::fast_tanh_f32,
+    );
+    let xd: Vec<f64> = xs.iter().map(|&x| f64::from(x)).collect();
+    bench_elementwise("f64 libm tanh (critic f64)", &xd, f64::tanh);
+    // One Adam step over the critic's weights (11 → 256 → 256 → 1).
+    let c = MlpCritic::<f32>::new(11, &MlpCriticConfig::default(), &mut ZRng::seed_from_u64(1))
+        .unwrap();
+    let dim = c.num_weights();
+    let mut adam = zoac_core::Adam::<f32>::new(dim, zoac_core::AdamConfig::with_lr(3e-4)).unwrap();
+    let mut params = c.params().to_vec();
+    let grad: Vec<f32> = (0..dim).map(|i| ((i % 13) as f32 - 6.0) * 1e-3).collect();
+    let (t, tb) = time(41, || {
+        adam.step(&mut params, &grad).unwrap();
+        black_box(&params);
+    });
+    println!(
+        "Adam step, {dim} f32 weights   {:>8.1} {:>8.1} µs",
+        t * 1e6,
+        tb * 1e6
+    );
 }
