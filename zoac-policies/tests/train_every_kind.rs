@@ -148,7 +148,7 @@ fn every_kind_improves_with_zoac() {
         for seed in [1, 2] {
             let (before, after) = train(spec, seed, 60);
             eprintln!("{spec:>32} seed {seed}: return {before:6.2} -> {after:6.2}");
-            if !(after >= before + MARGIN) {
+            if after.is_nan() || after < before + MARGIN {
                 failures.push(format!("{spec} seed {seed}: {before:.2} -> {after:.2}"));
             }
         }
