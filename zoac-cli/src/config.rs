@@ -35,6 +35,9 @@ pub const DEFAULT_ENV: &str = "Hopper-v5";
 /// The default budget (the paper's Hopper budget, Table 1).
 pub const DEFAULT_STEPS: u64 = 2_000_000;
 
+/// Iterations between evaluations by default (25 600 steps with Table 3's Hopper settings).
+pub const DEFAULT_EVAL_EVERY: usize = 20;
+
 /// One training run, as data.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -55,7 +58,8 @@ pub struct RunConfig {
 }
 
 impl Default for RunConfig {
-    /// ZOAC, linear policy, Hopper-v5, the paper's Table 3 settings, 2e6 steps.
+    /// ZOAC, linear policy, Hopper-v5, the paper's Table 3 settings, 2e6 steps, evaluation every
+    /// 20 iterations: the same run as `configs/zoac-hopper-linear.toml`.
     fn default() -> Self {
         RunConfig {
             env: DEFAULT_ENV.to_string(),
@@ -63,7 +67,10 @@ impl Default for RunConfig {
             checkpoint_every: 10,
             env_args: None,
             policy: PolicySpec::Linear(LinearConfig::default()),
-            train: TrainConfig::default(),
+            train: TrainConfig {
+                eval_every: DEFAULT_EVAL_EVERY,
+                ..TrainConfig::default()
+            },
         }
     }
 }
@@ -290,6 +297,71 @@ mod tests {
         assert_eq!((z.gamma, z.lambda), (0.99, 0.95));
         assert_eq!(c.env, "Hopper-v5");
         assert_eq!(c.steps, 2_000_000);
+    }
+
+    fn configs_dir() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs")
+    }
+
+    #[test]
+    fn every_config_file_parses_and_validates() {
+        let mut n = 0;
+        for entry in std::fs::read_dir(configs_dir()).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let c = RunConfig::load(&path).unwrap_or_else(|e| panic!("{e}"));
+                c.validate()
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                // Nothing is lost or defaulted silently: the resolved form reads back equal.
+                assert_eq!(RunConfig::from_toml(&c.to_toml().unwrap(), "x").unwrap(), c);
+                n += 1;
+            }
+        }
+        assert!(n >= 16, "only {n} configs");
+    }
+
+    #[test]
+    fn table3_cells_in_the_configs() {
+        let z = |name: &str| {
+            let c = RunConfig::load(&configs_dir().join(name)).unwrap();
+            let Algorithm::Zoac(z) = c.train.algorithm else {
+                panic!("{name} is not zoac")
+            };
+            (
+                z.workers,
+                z.rollout_len,
+                z.segments,
+                z.sigma,
+                z.critic.minibatches,
+                z.critic.epochs,
+            )
+        };
+        assert_eq!(z("zoac-idp-linear.toml"), (4, 10, 16, 0.02, 6, 1));
+        assert_eq!(z("zoac-hopper-neural.toml"), (8, 10, 32, 0.04, 12, 3));
+        assert_eq!(z("zoac-halfcheetah-neural.toml"), (8, 20, 16, 0.06, 12, 3));
+        assert_eq!(z("zoac-ant-linear.toml"), (8, 20, 256, 0.02, 28, 1));
+        let c = RunConfig::load(&configs_dir().join("ars-ant.toml")).unwrap();
+        assert_eq!(
+            c.train.algorithm,
+            Algorithm::Ars(ArsConfig {
+                workers: 4,
+                directions: 60,
+                top_b: 20,
+                sigma: 0.025,
+                step_size: 0.015,
+                reward_shift: 1.0
+            })
+        );
+        let c = RunConfig::load(&configs_dir().join("es-hopper.toml")).unwrap();
+        assert!(matches!(c.policy, PolicySpec::Mlp(ref m) if m.hidden == vec![64, 64]));
+        assert!(matches!(c.train.algorithm, Algorithm::Es(ref e)
+            if e.sigma == 0.02 && e.optimizer.lr == 0.01 && e.l2 == 0.005));
+    }
+
+    #[test]
+    fn the_default_run_is_the_hopper_linear_config() {
+        let c = RunConfig::load(&configs_dir().join("zoac-hopper-linear.toml")).unwrap();
+        assert_eq!(c, RunConfig::default());
     }
 
     #[test]

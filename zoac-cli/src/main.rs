@@ -177,6 +177,9 @@ struct TrainArgs {
     /// No progress bar and no messages.
     #[arg(long)]
     quiet: bool,
+    /// Check the settings (task and policy included), print the resolved config, train nothing.
+    #[arg(long)]
+    dry_run: bool,
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -203,6 +206,7 @@ fn run(cli: Cli) -> Result<()> {
                 out: a.out,
                 resume: a.resume,
                 quiet: a.quiet,
+                dry_run: a.dry_run,
             };
             train::train(&req, &stop)
         }

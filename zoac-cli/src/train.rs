@@ -28,6 +28,8 @@ pub struct TrainRequest {
     pub resume: Option<PathBuf>,
     /// `--quiet`.
     pub quiet: bool,
+    /// `--dry-run`: validate and print the resolved config, train nothing.
+    pub dry_run: bool,
 }
 
 /// Runs `zoac train`. `stop` is set by Ctrl-C.
@@ -59,6 +61,10 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>) -> Result<()> {
         }
         cfg.validate()?;
         let setup = Setup::new(&cfg)?;
+        if req.dry_run {
+            print!("{}", cfg.to_toml()?);
+            return Ok(());
+        }
         return run_one(&cfg, setup, dir, true, req.quiet, stop);
     }
     let mut base = match &req.config {
@@ -79,6 +85,12 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>) -> Result<()> {
         cfg.validate()?;
         let setup = Setup::new(&cfg)?;
         runs.push((cfg, setup));
+    }
+    if req.dry_run {
+        for (cfg, _) in &runs {
+            print!("{}", cfg.to_toml()?);
+        }
+        return Ok(());
     }
     let stamp = rundir::timestamp();
     let several = runs.len() > 1;
