@@ -437,11 +437,10 @@ impl<T: Task> MujocoEnv<T> {
             self.data.step();
         }
         self.data.rne_post_constraint();
+        self.steps += 1;
         if let Some(e) = self.new_warning() {
-            self.steps += 1;
             return Err(e);
         }
-        self.steps += 1;
         self.task.observe(&self.data, obs);
         let (reward, terminated) = self.task.outcome(&self.data, action, self.vel_pos, self.dt);
         self.vel_pos = self.task.vel_pos(&self.data);
