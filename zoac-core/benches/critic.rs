@@ -5,9 +5,10 @@
 //! (a) `fit` samples/s (rows × epochs / time) and achieved GFLOP/s at the paper's shapes for
 //! Hopper, HalfCheetah and Ant; (b) `values` samples/s; (c) nalgebra `gemm` GFLOP/s at the
 //! critic's shapes (f32 and f64, plain and with a transposed operand), and the cost of tanh.
-//! Every figure is the median of several repetitions timed with `Instant`; the best
-//! repetition is printed next to it (on a shared machine the best is the better estimate of
-//! what the code can do, the median of what it did).
+//! Every figure is the median of several repetitions timed with `Instant` (wall time). On a
+//! shared machine a repetition longer than a scheduler slice also counts other processes'
+//! time, so the fit and values rows add the best repetition and the median *on-CPU* time of
+//! the thread (Linux `/proc/thread-self/schedstat`; `-` where unavailable).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::{DMatrix, DMatrixView};
@@ -22,18 +23,47 @@ fn median(mut xs: Vec<f64>) -> f64 {
     xs[xs.len() / 2]
 }
 
-/// (median, best) seconds of `f` over `reps` repetitions, after one warm-up call.
-fn time(reps: usize, mut f: impl FnMut()) -> (f64, f64) {
+/// Nanoseconds this thread has spent on a CPU (Linux schedstat), if available.
+fn cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// Per call: median and best wall seconds, and median on-CPU seconds (NaN if unknown).
+struct Timing {
+    median: f64,
+    best: f64,
+    cpu: f64,
+}
+
+/// Times `f` over `reps` repetitions after a warm-up call. Each repetition runs `f` often
+/// enough to last about 0.15 s, so that the on-CPU clock (updated at scheduler ticks) is
+/// accurate to a few per cent; the figures are per call.
+fn time(reps: usize, mut f: impl FnMut()) -> Timing {
+    let t0 = Instant::now();
     f();
-    let ts: Vec<f64> = (0..reps)
-        .map(|_| {
-            let t = Instant::now();
+    let once = t0.elapsed().as_secs_f64().max(1e-7);
+    let inner = ((0.15 / once).ceil() as usize).clamp(1, 100_000);
+    let mut wall = Vec::with_capacity(reps);
+    let mut cpu = Vec::with_capacity(reps);
+    for _ in 0..reps {
+        let c0 = cpu_ns();
+        let t = Instant::now();
+        for _ in 0..inner {
             f();
-            t.elapsed().as_secs_f64()
-        })
-        .collect();
-    let best = ts.iter().copied().fold(f64::INFINITY, f64::min);
-    (median(ts), best)
+        }
+        wall.push(t.elapsed().as_secs_f64() / inner as f64);
+        cpu.push(match (c0, cpu_ns()) {
+            (Some(a), Some(b)) => b.saturating_sub(a) as f64 * 1e-9 / inner as f64,
+            _ => f64::NAN,
+        });
+    }
+    let best = wall.iter().copied().fold(f64::INFINITY, f64::min);
+    Timing {
+        median: median(wall),
+        best,
+        cpu: median(cpu),
+    }
 }
 
 fn data(rows: usize, d: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
@@ -46,7 +76,7 @@ fn data(rows: usize, d: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
     (obs, targets)
 }
 
-/// Returns the fit's (median, best) GFLOP/s.
+/// Prints one row and returns the fit's GFLOP/s (wall median, on-CPU median).
 fn bench_fit(
     name: &str,
     obs_dim: usize,
@@ -62,38 +92,41 @@ fn bench_fit(
     let mut c = MlpCritic::<f32>::new(obs_dim, &cfg, &mut ZRng::seed_from_u64(1)).unwrap();
     let (obs, targets) = data(rows, obs_dim, 2);
     let mut rng = ZRng::seed_from_u64(3);
-    let reps = if rows > 10_000 { 7 } else { 21 };
-    let (t, tb) = time(reps, || {
+    let reps = if rows > 10_000 { 7 } else { 11 };
+    let f = time(reps, || {
         black_box(c.fit(&obs, &targets, &mut rng).unwrap());
     });
     let samples = (rows * epochs) as f64;
     let fl = c.flops_per_sample_fit() * samples / 1e9;
     let mut out = vec![0.0; rows];
-    let (tv, tvb) = time(reps, || {
+    let v = time(reps, || {
         c.values(&obs, &mut out).unwrap();
         black_box(&out);
     });
     let flv = c.flops_per_sample_forward() * rows as f64 / 1e9;
+    let r = rows as f64;
     println!(
-        "{name:<12} {obs_dim:>4} {rows:>6} {epochs:>2} {minibatches:>3} {:>6} | {:>8.2} {:>8.2} {:>9.0} {:>9.0} {:>6.1} {:>6.1} | {:>7.2} {:>7.2} {:>9.0} {:>9.0} {:>6.1} {:>6.1}",
+        "{name:<12} {obs_dim:>4} {rows:>6} {epochs:>2} {minibatches:>3} {:>5} | {:>7.2} {:>7.2} {:>7.2} {:>8.0} {:>8.0} {:>6.1} {:>6.1} | {:>7.2} {:>7.2} {:>7.2} {:>8.0} {:>8.0} {:>6.1} {:>6.1}",
         rows.div_ceil(minibatches),
-        t * 1e3,
-        tb * 1e3,
-        samples / t,
-        samples / tb,
-        fl / t,
-        fl / tb,
-        tv * 1e3,
-        tvb * 1e3,
-        rows as f64 / tv,
-        rows as f64 / tvb,
-        flv / tv,
-        flv / tvb,
+        f.median * 1e3,
+        f.best * 1e3,
+        f.cpu * 1e3,
+        samples / f.median,
+        samples / f.cpu,
+        fl / f.median,
+        fl / f.cpu,
+        v.median * 1e3,
+        v.best * 1e3,
+        v.cpu * 1e3,
+        r / v.median,
+        r / v.cpu,
+        flv / v.median,
+        flv / v.cpu,
     );
-    (fl / t, fl / tb)
+    (fl / f.median, fl / f.cpu)
 }
 
-/// (median, best) GFLOP/s of `C (m × n) = A (m × k) · B (k × n)`. `a_t` / `b_t` feed A / B
+/// Prints and returns (wall median, on-CPU median) GFLOP/s of `C (m × n) = A (m × k) · B (k × n)`. `a_t` / `b_t` feed A / B
 /// as a transposed (strided) view of a column-major `k × m` / `n × k` matrix, as the critic's
 /// `Wᵀ δ` / `δ Aᵀ` do.
 fn bench_gemm<T>(label: &str, m: usize, k: usize, n: usize, a_t: bool, b_t: bool) -> (f64, f64)
@@ -106,7 +139,7 @@ where
     let a_store = if a_t { fill(k, m) } else { fill(m, k) };
     let b_store = if b_t { fill(n, k) } else { fill(k, n) };
     let mut c = DMatrix::<T>::zeros(m, n);
-    let (t, tb) = time(41, || {
+    let t = time(9, || {
         let a = if a_t {
             DMatrixView::from_slice_with_strides(a_store.as_slice(), m, k, k, 1)
         } else {
@@ -122,18 +155,19 @@ where
     });
     let gflop = 2.0 * (m * k * n) as f64 / 1e9;
     println!(
-        "{label:<26} {m:>5}×{k:>4}×{n:>5} {:>8.1} µs {:>7.1} {:>7.1}",
-        t * 1e6,
-        gflop / t,
-        gflop / tb
+        "{label:<26} {m:>5}×{k:>4}×{n:>5} {:>8.1} µs {:>7.1} {:>7.1} {:>7.1}",
+        t.median * 1e6,
+        gflop / t.median,
+        gflop / t.best,
+        gflop / t.cpu
     );
-    (gflop / t, gflop / tb)
+    (gflop / t.median, gflop / t.cpu)
 }
 
 /// (median, best) ns per element of `f` over a 256 × 320 buffer.
 fn bench_elementwise<T: Copy + Default>(label: &str, xs: &[T], f: impl Fn(T) -> T) {
     let mut ys = vec![T::default(); xs.len()];
-    let (t, tb) = time(41, || {
+    let t = time(9, || {
         for (y, &x) in ys.iter_mut().zip(xs) {
             *y = f(x);
         }
@@ -142,16 +176,17 @@ fn bench_elementwise<T: Copy + Default>(label: &str, xs: &[T], f: impl Fn(T) -> 
     let n = xs.len() as f64;
     println!(
         "{label:<26} {:>8.2} {:>8.2} ns/element",
-        t * 1e9 / n,
-        tb * 1e9 / n
+        t.median * 1e9 / n,
+        t.best * 1e9 / n
     );
 }
 
 fn main() {
     println!("(a, b) MlpCritic<f32>, hidden (256, 256): fit (M epochs × L minibatches) and values");
-    println!("       times in ms, rates as median and best of the repetitions");
+    println!("  fit/values: wall median, best, on-CPU median (ms); samples/s and GFLOP/s on the");
+    println!("  wall median and on the on-CPU median");
     println!(
-        "{:<12} {:>4} {:>6} {:>2} {:>3} {:>6} | {:>8} {:>8} {:>9} {:>9} {:>6} {:>6} | {:>7} {:>7} {:>9} {:>9} {:>6} {:>6}",
+        "{:<12} {:>4} {:>6} {:>2} {:>3} {:>5} | {:>7} {:>7} {:>7} {:>8} {:>8} {:>6} {:>6} | {:>7} {:>7} {:>7} {:>8} {:>8} {:>6} {:>6}",
         "task",
         "obs",
         "rows",
@@ -160,16 +195,18 @@ fn main() {
         "batch",
         "fit",
         "best",
-        "samples/s",
-        "best",
+        "cpu",
+        "smp/s",
+        "cpu",
         "GFLOP",
-        "best",
+        "cpu",
         "values",
         "best",
-        "samples/s",
-        "best",
+        "cpu",
+        "smp/s",
+        "cpu",
         "GFLOP",
-        "best"
+        "cpu"
     );
     let fits = [
         bench_fit("Hopper", 11, 1280, 3, 4),
@@ -177,7 +214,9 @@ fn main() {
         bench_fit("Ant", 105, 40960, 1, 28),
     ];
     println!();
-    println!("(c) nalgebra gemm (matrixmultiply) at the critic's shapes: median and best GFLOP/s");
+    println!(
+        "(c) nalgebra gemm (matrixmultiply) at the critic's shapes: median time; GFLOP/s on the median, best and on-CPU median"
+    );
     let g = bench_gemm::<f32>("f32 W·A", 256, 256, 320, false, false);
     bench_gemm::<f32>("f32 δ·Aᵀ (strided B)", 256, 320, 256, false, true);
     bench_gemm::<f32>("f32 Wᵀ·δ (strided A)", 256, 256, 320, true, false);
@@ -190,7 +229,7 @@ fn main() {
     bench_gemm::<f64>("f64 Wᵀ·δ (strided A)", 256, 256, 320, true, false);
     println!();
     println!(
-        "critic fit / G (f32 256×256×320): Hopper {:.0} % (best {:.0} %), HalfCheetah {:.0} % ({:.0} %), Ant {:.0} % ({:.0} %)",
+        "critic fit GFLOP/s / G (f32 256×256×320), wall medians and on-CPU medians: Hopper {:.0} % / {:.0} %, HalfCheetah {:.0} % / {:.0} %, Ant {:.0} % / {:.0} %",
         100.0 * fits[0].0 / g.0,
         100.0 * fits[0].1 / g.1,
         100.0 * fits[1].0 / g.0,
@@ -218,13 +257,13 @@ fn main() {
     let mut adam = zoac_core::Adam::<f32>::new(dim, zoac_core::AdamConfig::with_lr(3e-4)).unwrap();
     let mut params = c.params().to_vec();
     let grad: Vec<f32> = (0..dim).map(|i| ((i % 13) as f32 - 6.0) * 1e-3).collect();
-    let (t, tb) = time(41, || {
+    let t = time(9, || {
         adam.step(&mut params, &grad).unwrap();
         black_box(&params);
     });
     println!(
         "Adam step, {dim} f32 weights   {:>8.1} {:>8.1} µs",
-        t * 1e6,
-        tb * 1e6
+        t.median * 1e6,
+        t.best * 1e6
     );
 }
