@@ -175,9 +175,10 @@ fn bench_elementwise<T: Copy + Default>(label: &str, xs: &[T], f: impl Fn(T) -> 
     });
     let n = xs.len() as f64;
     println!(
-        "{label:<26} {:>8.2} {:>8.2} ns/element",
+        "{label:<26} {:>8.2} {:>8.2} {:>8.2} ns/element",
         t.median * 1e9 / n,
-        t.best * 1e9 / n
+        t.best * 1e9 / n,
+        t.cpu * 1e9 / n
     );
 }
 
@@ -238,7 +239,7 @@ fn main() {
         100.0 * fits[2].1 / g.1,
     );
     println!();
-    println!("element-wise costs (median, best)");
+    println!("element-wise costs: wall median, best, on-CPU median");
     let xs: Vec<f32> = (0..256 * 320)
         .map(|i| ((i % 997) as f32 / 997.0 - 0.5) * 6.0)
         .collect();
@@ -262,8 +263,9 @@ fn main() {
         black_box(&params);
     });
     println!(
-        "Adam step, {dim} f32 weights   {:>8.1} {:>8.1} µs",
+        "Adam step, {dim} f32 weights   {:>8.1} {:>8.1} {:>8.1} µs",
         t.median * 1e6,
-        t.best * 1e6
+        t.best * 1e6,
+        t.cpu * 1e6
     );
 }
