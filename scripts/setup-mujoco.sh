@@ -6,9 +6,12 @@
 #   third_party/mujoco/include/mujoco/*.h
 #   third_party/mujoco/assets/*.xml              (the Gymnasium v5 models)
 #
-# .cargo/config.toml points MUJOCO_DYNAMIC_LINK_DIR and ZOAC_MUJOCO_ASSETS there, and the
-# linker wrapper scripts/mujoco-rpath-cc.sh writes the library folder into every binary's
-# run path, so plain `cargo build`, `cargo test` and `cargo run` work afterwards.
+# .cargo/config.toml points MUJOCO_DYNAMIC_LINK_DIR at scripts/mujoco-lib (committed: a link
+# to third_party/mujoco/lib/libmujoco.so.3.17.0 and a one-line linker script libmujoco.so, so
+# that a missing set-up fails in zoac-envs' build script with a message naming this script)
+# and ZOAC_MUJOCO_ASSETS at third_party/mujoco/assets; the linker wrapper
+# scripts/mujoco-rpath-cc.sh writes the library folder into every binary's run path. Plain
+# `cargo build`, `cargo test` and `cargo run` work afterwards.
 #
 # Your own MuJoCo 3.17.0: export MUJOCO_DYNAMIC_LINK_DIR=/abs/path/to/mujoco-3.17.0/lib before
 # running this script and cargo; the script then checks that folder and skips the MuJoCo wheel.

@@ -21,21 +21,20 @@ fn main() {
         Ok(d) if !d.is_empty() => d,
         _ => fail("MUJOCO_DYNAMIC_LINK_DIR is not set"),
     };
-    let lib = Path::new(&dir).join("libmujoco.so");
+    // The versioned file must resolve: the repository's link dir (scripts/mujoco-lib) holds a
+    // link to third_party/, which scripts/setup-mujoco.sh fills; a user's own lib folder holds
+    // the file itself.
+    let lib = Path::new(&dir).join("libmujoco.so.3.17.0");
     println!("cargo::rerun-if-changed={}", lib.display());
-    let real = match std::fs::canonicalize(&lib) {
-        Ok(p) => p,
-        Err(_) => fail(&format!("{} does not exist", lib.display())),
-    };
-    let name = real
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    if name != "libmujoco.so.3.17.0" {
-        fail(&format!(
-            "{} resolves to {name}, but mujoco-rs 7.0.0 needs libmujoco.so.3.17.0",
+    match std::fs::canonicalize(&lib) {
+        Ok(p) if p.is_file() => {}
+        _ => fail(&format!(
+            "{} does not exist (or is a dangling link)",
             lib.display()
-        ));
+        )),
+    }
+    if !Path::new(&dir).join("libmujoco.so").exists() {
+        fail(&format!("{dir} holds no libmujoco.so (mujoco-rs links -lmujoco)"));
     }
     println!("cargo::rustc-link-arg=-Wl,-rpath,{dir}");
     if let Ok(assets) = env::var("ZOAC_MUJOCO_ASSETS") {

@@ -20,8 +20,10 @@
 
 pub mod classic;
 pub mod error;
+#[cfg(feature = "mujoco")]
 mod numpy;
 pub mod registry;
+#[cfg(feature = "mujoco")]
 mod serde_ext;
 
 #[cfg(feature = "mujoco")]
