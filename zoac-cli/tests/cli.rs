@@ -1,0 +1,584 @@
+//! End-to-end tests of the `zoac` binary on the pure-Rust tasks (Pendulum-v1,
+//! MountainCarContinuous-v0), so they run in seconds.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn zoac() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_zoac"))
+}
+
+/// A fresh scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("zoac-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A small, fast ZOAC config on Pendulum-v1 (1280 steps per iteration).
+fn quick_config(dir: &Path, steps: u64, extra_algo: &str) -> PathBuf {
+    let p = dir.join("quick.toml");
+    std::fs::write(
+        &p,
+        format!(
+            r#"env = "Pendulum-v1"
+steps = {steps}
+checkpoint_every = 1
+
+[policy]
+kind = "linear"
+
+[train]
+seed = 3
+noise_table_size = 200000
+eval_every = 2
+eval_episodes = 3
+
+[train.algorithm]
+name = "zoac"
+{extra_algo}
+
+[train.algorithm.critic]
+hidden = [32, 32]
+"#
+        ),
+    )
+    .unwrap();
+    p
+}
+
+fn run_ok(cmd: &mut Command) -> Output {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "failed: {}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn train(config: &Path, out: &Path, extra: &[&str]) -> Output {
+    run_ok(
+        zoac()
+            .arg("train")
+            .arg("--config")
+            .arg(config)
+            .arg("--out")
+            .arg(out)
+            .arg("--quiet")
+            .args(extra),
+    )
+}
+
+/// metrics.csv without the time columns (wall_time_s, steps_per_s).
+fn metrics_without_time(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<usize> = header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| !matches!(**h, "wall_time_s" | "steps_per_s"))
+        .map(|(i, _)| i)
+        .collect();
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&i| cells[i]).collect::<Vec<_>>().join(",")
+        })
+        .collect()
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn final_params(dir: &Path) -> Vec<f64> {
+    serde_json::from_value(json(&dir.join("policy_final.json"))["params"].clone()).unwrap()
+}
+
+#[test]
+fn quick_train_writes_the_whole_run_directory() {
+    let d = scratch("quick");
+    let cfg = quick_config(&d, 6400, "");
+    let run = d.join("run");
+    train(&cfg, &run, &[]);
+    for f in [
+        "config.toml",
+        "metrics.csv",
+        "checkpoint.json",
+        "policy_final.json",
+        "policy_best.json",
+        "summary.json",
+    ] {
+        assert!(run.join(f).is_file(), "missing {f}");
+    }
+    let text = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,steps_per_s"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 5, "6400 steps at 1280 per iteration");
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), 8);
+        assert_eq!(r[0], (i + 1).to_string());
+        assert_eq!(r[1], (1280 * (i + 1)).to_string());
+        // Evaluated every 2 iterations, empty otherwise.
+        assert_eq!(r[4].is_empty(), (i + 1) % 2 != 0, "row {i}: {r:?}");
+    }
+    let s = json(&run.join("summary.json"));
+    assert_eq!(s["env_steps"], 6400);
+    assert_eq!(s["seed"], 3);
+    assert_eq!(s["completed"], true);
+    for k in [
+        "best_eval_return",
+        "final_eval_return",
+        "wall_time_s",
+        "steps_per_s",
+    ] {
+        assert!(s[k].as_f64().is_some(), "{k}: {s}");
+    }
+    assert!(s["versions"]["zoac"].is_string());
+    assert!(s["best_eval_return"].as_f64() >= s["final_eval_return"].as_f64());
+    // The resolved config reads back and holds the file's values.
+    let resolved = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(resolved.contains("noise_table_size = 200000"), "{resolved}");
+    assert!(resolved.contains("rollout_len = 20"), "{resolved}");
+
+    // `zoac eval` uses the engine's evaluation seeds: its mean is the final evaluation.
+    let out = run_ok(zoac().arg("eval").arg(&run));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mean: f64 = text
+        .split("mean return ")
+        .nth(1)
+        .and_then(|t| t.split(',').next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    let fin = s["final_eval_return"].as_f64().unwrap();
+    assert!((mean - fin).abs() < 1e-3, "{mean} vs {fin}");
+
+    // Robustness: the table with its three conditions.
+    let out = run_ok(
+        zoac()
+            .arg("robustness")
+            .arg(&run)
+            .args(["--trajectories", "12"]),
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "clean",
+        "observation noise σ=0.1",
+        "parameter noise σ=0.05",
+        "%",
+    ] {
+        assert!(text.contains(needle), "{text}");
+    }
+
+    // Learning curves, SVG and PNG, over two "seeds" of the same label.
+    let run2 = d.join("run2");
+    train(&cfg, &run2, &["--seed", "4"]);
+    for name in ["curves.svg", "curves.png"] {
+        let out = d.join(name);
+        run_ok(
+            zoac()
+                .arg("plot")
+                .arg(&run)
+                .arg(&run2)
+                .arg("--out")
+                .arg(&out),
+        );
+        assert!(std::fs::metadata(&out).unwrap().len() > 1000);
+    }
+    let svg = std::fs::read_to_string(d.join("curves.svg")).unwrap();
+    assert!(svg.contains("Pendulum-v1 linear zoac (n=2)"));
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn same_seed_same_metrics_and_threads_do_not_matter() {
+    let d = scratch("determinism");
+    let cfg = quick_config(&d, 5120, "");
+    let (a, b, c) = (d.join("a"), d.join("b"), d.join("c"));
+    train(&cfg, &a, &["--threads", "1"]);
+    train(&cfg, &b, &["--threads", "1"]);
+    train(&cfg, &c, &["--threads", "2"]);
+    let ma = metrics_without_time(&a);
+    assert_eq!(ma.len(), 4);
+    assert_eq!(ma, metrics_without_time(&b), "same seed, same metrics");
+    assert_eq!(ma, metrics_without_time(&c), "--threads 1 vs 2");
+    assert_eq!(final_params(&a), final_params(&b));
+    assert_eq!(final_params(&a), final_params(&c));
+    // Another seed gives another run (the comparison above can fail).
+    let e = d.join("e");
+    train(&cfg, &e, &["--seed", "9"]);
+    assert_ne!(final_params(&a), final_params(&e));
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn kill_9_then_resume_ends_with_the_same_parameters() {
+    let d = scratch("resume");
+    // 40 iterations; a checkpoint after each.
+    let cfg = quick_config(&d, 51_200, "");
+    let full = d.join("full");
+    train(&cfg, &full, &[]);
+
+    let killed = d.join("killed");
+    let mut child = zoac()
+        .arg("train")
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&killed)
+        .arg("--quiet")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let ckpt = killed.join("checkpoint.json");
+    let t0 = Instant::now();
+    // Wait for a checkpoint past the third iteration, then kill -9.
+    loop {
+        if let Ok(text) = std::fs::read_to_string(&ckpt)
+            && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+            && v["iteration"].as_u64().unwrap_or(0) >= 3
+        {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let at = json(&ckpt)["iteration"].as_u64().unwrap();
+    assert!(at < 40, "the run finished before it was killed");
+    assert!(!killed.join("summary.json").exists());
+
+    run_ok(
+        zoac()
+            .arg("train")
+            .arg("--resume")
+            .arg(&killed)
+            .arg("--quiet"),
+    );
+    assert_eq!(final_params(&killed), final_params(&full));
+    // No duplicated or missing rows either.
+    assert_eq!(metrics_without_time(&killed), metrics_without_time(&full));
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn ctrl_c_checkpoints_and_exits_cleanly() {
+    let d = scratch("sigint");
+    let cfg = quick_config(&d, 1_000_000, "");
+    let run = d.join("run");
+    let child = zoac()
+        .arg("train")
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&run)
+        .arg("--quiet")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !run.join("checkpoint.json").exists() {
+        assert!(t0.elapsed() < Duration::from_secs(120), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(!err.contains("panicked"));
+    let s = json(&run.join("summary.json"));
+    assert_eq!(s["completed"], false);
+    let it = json(&run.join("checkpoint.json"))["iteration"]
+        .as_u64()
+        .unwrap();
+    assert_eq!(Some(it), s["iterations"].as_u64());
+    assert!(s["env_steps"].as_u64().unwrap() < 1_000_000);
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn several_seeds_make_one_directory_each() {
+    let d = scratch("seeds");
+    let cfg = quick_config(&d, 2560, "");
+    let out = d.join("multi");
+    train(&cfg, &out, &["--seeds", "1,2"]);
+    for s in [1, 2] {
+        let summary = json(&out.join(format!("seed{s}")).join("summary.json"));
+        assert_eq!(summary["seed"], s);
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn es_and_ars_run_from_flags() {
+    let d = scratch("algos");
+    let cfg = quick_config(&d, 3000, "");
+    for algo in ["es", "ars"] {
+        let run = d.join(algo);
+        train(&cfg, &run, &["--algo", algo]);
+        let s = json(&run.join("summary.json"));
+        assert_eq!(s["algorithm"], algo);
+        assert!(s["env_steps"].as_u64().unwrap() >= 3000);
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn plot_policy_draws_mountain_car() {
+    let d = scratch("mcc");
+    let cfg = d.join("mcc.toml");
+    std::fs::write(
+        &cfg,
+        r#"env = "MountainCarContinuous-v0"
+steps = 2560
+[policy]
+kind = "linear"
+bias = true
+[train]
+noise_table_size = 200000
+eval_every = 1
+eval_episodes = 2
+[train.algorithm]
+name = "zoac"
+sigma = 0.1
+[train.algorithm.critic]
+hidden = [16]
+"#,
+    )
+    .unwrap();
+    let run = d.join("run");
+    train(&cfg, &run, &[]);
+    for name in ["map.png", "map.svg"] {
+        let out = d.join(name);
+        run_ok(
+            zoac()
+                .arg("plot-policy")
+                .arg(&run)
+                .arg("--out")
+                .arg(&out)
+                .args(["--trajectories", "2"]),
+        );
+        assert!(std::fs::metadata(&out).unwrap().len() > 1000);
+    }
+    // Pendulum has three observations: refused with one line.
+    let pend = d.join("pend");
+    train(&quick_config(&d, 1280, ""), &pend, &[]);
+    let out = zoac()
+        .arg("plot-policy")
+        .arg(&pend)
+        .arg("--out")
+        .arg(d.join("x.png"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("two"));
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn inspect_and_list() {
+    let out = run_ok(zoac().args([
+        "inspect",
+        "--env",
+        "Pendulum-v1",
+        "--policy",
+        "mlp",
+        "--hidden",
+        "64,64",
+    ]));
+    let text = String::from_utf8_lossy(&out.stdout);
+    // (3 + 1)·64 + 65·64 + 65·1.
+    assert!(text.contains("parameters         4481"), "{text}");
+    assert!(text.contains("observation size   3"), "{text}");
+    assert!(text.contains("action size        1"), "{text}");
+    let out = run_ok(zoac().args(["inspect", "--env", "Pendulum-v1", "--policy", "toeplitz"]));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("parameters         3"));
+    let out = run_ok(zoac().arg("list"));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "Pendulum-v1",
+        "MountainCarContinuous-v0",
+        "quantized-mlp",
+        "decision-table",
+        "ars",
+    ] {
+        assert!(text.contains(needle), "{text}");
+    }
+}
+
+/// Runs `zoac` with `args` in `dir`; expects a failure with exactly one line on stderr that
+/// contains `needle` and no panic.
+fn bad(dir: &Path, args: &[&str], needle: &str) {
+    let out = zoac().current_dir(dir).args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(
+        !err.contains("panicked") && !err.contains("backtrace"),
+        "{err}"
+    );
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line:\n{err}"
+    );
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(err.contains(needle), "{args:?}: `{needle}` not in {err}");
+}
+
+#[test]
+fn bad_input_gives_one_clear_line() {
+    let d = scratch("bad");
+    let w = |name: &str, text: &str| {
+        std::fs::write(d.join(name), text).unwrap();
+        name.to_string()
+    };
+    let neg = w(
+        "neg.toml",
+        "env = \"Pendulum-v1\"\n[train.algorithm]\nname = \"zoac\"\nsigma = -0.1\n",
+    );
+    bad(
+        &d,
+        &["train", "--config", &neg],
+        "invalid setting `sigma` = -0.1: must be finite and > 0",
+    );
+    let unk = w("unk.toml", "env = \"Pendulum-v1\"\nstepz = 10\n");
+    bad(&d, &["train", "--config", &unk], "unknown field `stepz`");
+    let nested = w(
+        "nested.toml",
+        "env = \"Pendulum-v1\"\n[train.algorithm]\nname = \"zoac\"\nsigmaa = 0.1\n",
+    );
+    bad(&d, &["train", "--config", &nested], "sigmaa");
+    let ty = w("type.toml", "env = \"Pendulum-v1\"\nsteps = \"lots\"\n");
+    bad(&d, &["train", "--config", &ty], "invalid type");
+    let syntax = w("syntax.toml", "env = \"Pendulum-v1\n");
+    bad(&d, &["train", "--config", &syntax], "syntax.toml");
+    bad(&d, &["train", "--config", "missing.toml"], "missing.toml");
+    bad(
+        &d,
+        &["train", "--env", "NoSuchTask-v0"],
+        "unknown task id `NoSuchTask-v0`",
+    );
+    bad(
+        &d,
+        &["train", "--env", "Pendulum-v1", "--algo", "sgd"],
+        "sgd",
+    );
+    bad(
+        &d,
+        &["train", "--env", "Pendulum-v1", "--threads", "0"],
+        "--threads",
+    );
+    bad(
+        &d,
+        &["train", "--env", "Pendulum-v1", "--threads", "two"],
+        "two",
+    );
+    bad(
+        &d,
+        &["train", "--env", "Pendulum-v1", "--steps", "0"],
+        "`steps` = 0",
+    );
+    bad(
+        &d,
+        &["train", "--env", "Pendulum-v1", "--policy", "transformer"],
+        "transformer",
+    );
+    bad(
+        &d,
+        &["train", "--env", "Pendulum-v1", "--policy", "mlp:64,x"],
+        "mlp:64,x",
+    );
+    let unfit = w(
+        "unfit.toml",
+        "env = \"Pendulum-v1\"\n[policy]\nkind = \"decision-table\"\ninputs = [{ obs = 7, thresholds = [0.0] }]\n",
+    );
+    bad(&d, &["train", "--config", &unfit], "does not fit the task");
+    bad(
+        &d,
+        &[
+            "inspect",
+            "--env",
+            "Pendulum-v1",
+            "--policy",
+            "mlp",
+            "--hidden",
+            "64,x",
+        ],
+        "--hidden",
+    );
+    bad(
+        &d,
+        &[
+            "inspect",
+            "--env",
+            "Pendulum-v1",
+            "--policy",
+            "linear",
+            "--hidden",
+            "8",
+        ],
+        "does not apply",
+    );
+    bad(&d, &["eval", "no-such-run"], "no config.toml");
+    // A corrupt checkpoint.
+    let cfg = quick_config(&d, 1280, "");
+    let run = d.join("run");
+    train(&cfg, &run, &[]);
+    std::fs::write(
+        run.join("checkpoint.json"),
+        "{\"format_version\": 1, \"theta\": [",
+    )
+    .unwrap();
+    bad(&d, &["train", "--resume", "run"], "corrupt");
+    // A finished run cannot be overwritten, and --resume refuses changed settings.
+    bad(
+        &d,
+        &["train", "--config", "quick.toml", "--out", "run"],
+        "already holds a run",
+    );
+    bad(
+        &d,
+        &[
+            "train",
+            "--resume",
+            "run",
+            "--env",
+            "MountainCarContinuous-v0",
+        ],
+        "--env",
+    );
+    // A saved policy that does not fit the task.
+    let cfg_text = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    std::fs::write(
+        run.join("config.toml"),
+        cfg_text.replace("Pendulum-v1", "MountainCarContinuous-v0"),
+    )
+    .unwrap();
+    bad(&d, &["eval", "run"], "policy does not fit the task");
+    bad(&d, &["plot", "run", "--out", "curves.gif"], ".png or .svg");
+    bad(
+        &d,
+        &["robustness", "run", "--trajectories", "0"],
+        "--trajectories",
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
