@@ -96,9 +96,10 @@ impl Default for AntConfig {
 /// 107 with positions, 27 without contact forces.
 ///
 /// ## Rewards
-/// `(x_vel · forward_reward_weight + healthy_reward · healthy) − (ctrl_cost_weight · Σ action²
-/// + contact_cost_weight · Σ clip(cfrc_ext)²)` (the contact sum includes the world body),
-/// with `x_vel` from the lagged `xpos[main_body]` before and after the step.
+/// `(x_vel · forward_reward_weight + healthy_reward · healthy) − (ctrl_cost + contact_cost)`
+/// with `ctrl_cost = ctrl_cost_weight · Σ action²` and
+/// `contact_cost = contact_cost_weight · Σ clip(cfrc_ext)²` (the sum includes the world body);
+/// `x_vel` comes from the lagged `xpos[main_body]` before and after the step.
 ///
 /// ## Starting State
 /// `qpos0 + U(−s, s)` on all 15 entries (the quaternion is left unnormalised, as in

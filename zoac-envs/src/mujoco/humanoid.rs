@@ -105,9 +105,10 @@ impl Default for HumanoidConfig {
 /// (lagged) MuJoCo data.
 ///
 /// ## Rewards
-/// `(forward_reward_weight · x_vel + healthy_reward · healthy) − (ctrl_cost_weight · Σ ctrl²
-/// + clip(contact_cost_weight · Σ cfrc_ext², contact_cost_range))`, with `x_vel` from the
-/// mass centre (`Σ body_mass · xipos / Σ body_mass`, lagged) before and after the step.
+/// `(forward_reward_weight · x_vel + healthy_reward · healthy) − (ctrl_cost + contact_cost)`
+/// with `ctrl_cost = ctrl_cost_weight · Σ ctrl²` and
+/// `contact_cost = clip(contact_cost_weight · Σ cfrc_ext², contact_cost_range)`; `x_vel` comes
+/// from the mass centre (`Σ body_mass · xipos / Σ body_mass`, lagged) before and after the step.
 ///
 /// ## Starting State
 /// `qpos0 + U(−s, s)` (quaternion unnormalised), velocities `U(−s, s)`,
