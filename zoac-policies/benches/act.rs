@@ -59,6 +59,28 @@ fn time_kind(label: &str, spec: &str) {
     );
 }
 
+/// Reference: the cost of the 128 `f64::tanh` calls a 64×64 MLP makes per `act`.
+fn time_tanh() {
+    let xs: Vec<f64> = (0..128).map(|i| (i as f64 - 64.0) / 20.0).collect();
+    let mut ns = Vec::with_capacity(REPS);
+    let batch = 20_000;
+    for _ in 0..REPS {
+        let t = Instant::now();
+        for _ in 0..batch {
+            let s: f64 = black_box(&xs).iter().map(|x| x.tanh()).sum();
+            black_box(s);
+        }
+        ns.push(t.elapsed().as_nanos() as f64 / batch as f64);
+    }
+    ns.sort_by(f64::total_cmp);
+    println!(
+        "| (reference: 128 × f64::tanh) | – | {:.1} | {:.1} | {:.1} |",
+        ns[REPS / 2],
+        ns[0],
+        ns[REPS - 1]
+    );
+}
+
 fn main() {
     println!("ns per act, Hopper sizes (obs 11, act 3), median of {REPS} repetitions");
     println!("| policy | params | median ns | min ns | max ns |");
@@ -77,4 +99,5 @@ fn main() {
         "decision table, 2 inputs × 3 bins (9 cells)",
         "decision-table",
     );
+    time_tanh();
 }

@@ -98,7 +98,7 @@ impl DecisionTable {
             *s = acc;
             acc *= input.thresholds.len() + 1;
         }
-        let mut theta = vec![0.0; cells * act_dim];
+        let mut theta = vec![0.0; crate::util::checked_count("act_dim", cells, act_dim, 0)?];
         if config.learn_thresholds {
             theta.extend_from_slice(&raw);
         }
@@ -169,7 +169,9 @@ impl DecisionTable {
         let inputs = Self::inputs_for(obs_dim, config);
         let cells = Self::cells_of(obs_dim, &inputs)?;
         let thr: usize = inputs.iter().map(|i| i.thresholds.len()).sum();
-        Ok(cells * act_dim + if config.learn_thresholds { thr } else { 0 })
+        Ok(cells
+            .saturating_mul(act_dim)
+            .saturating_add(if config.learn_thresholds { thr } else { 0 }))
     }
 
     /// Number of cells.

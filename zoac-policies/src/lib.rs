@@ -47,6 +47,10 @@ pub mod spec;
 pub mod toeplitz;
 mod util;
 
+/// The most parameters a controller built here may have (2^30, 8 GiB of `f64`); larger sizes
+/// are refused with an error instead of failing to allocate.
+pub const MAX_PARAMS: usize = 1 << 30;
+
 pub use decision_table::{DecisionTable, DecisionTableConfig, TableInput};
 pub use error::{PolicyError, Result};
 pub use linear::{Linear, LinearConfig};

@@ -39,7 +39,12 @@ impl Linear {
     pub fn new(obs_dim: usize, act_dim: usize, config: &LinearConfig) -> Result<Self> {
         check_dim("obs_dim", obs_dim)?;
         check_dim("act_dim", act_dim)?;
-        let d = Self::count(obs_dim, act_dim, config);
+        let d = crate::util::checked_count(
+            "obs_dim × act_dim",
+            obs_dim,
+            act_dim,
+            if config.bias { act_dim } else { 0 },
+        )?;
         Ok(Linear {
             obs_dim,
             act_dim,
@@ -50,7 +55,9 @@ impl Linear {
 
     /// Number of parameters for these sizes: `act·obs (+ act)`.
     pub fn count(obs_dim: usize, act_dim: usize, config: &LinearConfig) -> usize {
-        act_dim * obs_dim + if config.bias { act_dim } else { 0 }
+        act_dim
+            .saturating_mul(obs_dim)
+            .saturating_add(if config.bias { act_dim } else { 0 })
     }
 
     /// The matrix `W`, row-major `act_dim × obs_dim`.

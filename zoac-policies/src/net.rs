@@ -49,7 +49,10 @@ impl Net {
         let mut prev = obs_dim;
         let mut total = 0;
         for &h in hidden.iter().chain(std::iter::once(&act_dim)) {
-            total += prev * h + h;
+            total = prev
+                .saturating_mul(h)
+                .saturating_add(h)
+                .saturating_add(total);
             prev = h;
         }
         total
@@ -82,7 +85,13 @@ impl Net {
                 out: h,
                 w_off: off,
             });
-            off += prev * h + h;
+            let layer = crate::util::checked_count("hidden", prev, h, h)?;
+            off = off
+                .checked_add(layer)
+                .filter(|&n| n <= crate::MAX_PARAMS)
+                .ok_or_else(|| {
+                    PolicyError::invalid("hidden", h, "too many parameters (max 2^30)")
+                })?;
             prev = h;
         }
         let width = hidden.iter().copied().max().unwrap_or(0).max(act_dim);

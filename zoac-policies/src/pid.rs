@@ -120,6 +120,7 @@ impl Pid {
         check_dim("obs_dim", obs_dim)?;
         check_dim("act_dim", act_dim)?;
         check_bounds(bounds, act_dim, false)?;
+        crate::util::checked_count("act_dim", 3, act_dim, 0)?;
         if !(config.dt.is_finite() && config.dt > 0.0) {
             return Err(PolicyError::invalid(
                 "dt",
@@ -198,7 +199,7 @@ impl Pid {
 
     /// Number of parameters: `3 · act_dim`.
     pub fn count(act_dim: usize) -> usize {
-        3 * act_dim
+        act_dim.saturating_mul(3)
     }
 
     /// The integral state per channel.

@@ -43,6 +43,21 @@ pub(crate) fn check_dim(field: &'static str, d: usize) -> Result<()> {
     }
 }
 
+/// `a · b + c`, or an error naming `field` when it overflows or exceeds
+/// [`MAX_PARAMS`](crate::MAX_PARAMS).
+pub(crate) fn checked_count(field: &'static str, a: usize, b: usize, c: usize) -> Result<usize> {
+    a.checked_mul(b)
+        .and_then(|x| x.checked_add(c))
+        .filter(|&n| n <= crate::MAX_PARAMS)
+        .ok_or_else(|| {
+            PolicyError::invalid(
+                field,
+                format!("{a} × {b}"),
+                "too many parameters (max 2^30)",
+            )
+        })
+}
+
 /// Validates action bounds of `act_dim` coordinates: no NaN, `low <= high`. Infinite bounds are
 /// allowed unless `finite` is asked for.
 pub(crate) fn check_bounds(bounds: &BoxSpace, act_dim: usize, finite: bool) -> Result<()> {

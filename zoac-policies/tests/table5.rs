@@ -51,3 +51,18 @@ fn other_counts() {
         "no hidden layer: one affine layer"
     );
 }
+
+#[test]
+fn absurd_sizes_are_errors_not_panics() {
+    let b = BoxSpace::uniform(2, -1.0, 1.0);
+    let mut rng = ZRng::seed_from_u64(0);
+    let huge: PolicySpec = format!("mlp:{},{}", usize::MAX / 2, 4).parse().unwrap();
+    assert!(huge.build(3, 2, &b, &mut rng).is_err());
+    assert_eq!(huge.num_params(3, 2).unwrap(), usize::MAX);
+    let lin: PolicySpec = "linear".parse().unwrap();
+    let wide = BoxSpace::uniform(1, -1.0, 1.0);
+    assert!(lin.build(usize::MAX / 2, 3, &wide, &mut rng).is_err());
+    // Not an overflow, but past MAX_PARAMS: refused before allocating 16 GiB.
+    let big: PolicySpec = "mlp:65536".parse().unwrap();
+    assert!(big.build(1 << 15, 2, &b, &mut rng).is_err());
+}
