@@ -108,6 +108,15 @@ enum Command {
         /// The reference file (zoac-envs/tests/fixtures/*.json).
         #[arg(long)]
         reference: PathBuf,
+        /// Replay mode(s).
+        #[arg(long, value_enum, default_value = "both")]
+        mode: conformance::Modes,
+        /// Tolerance on max |Δobs| (the tasks are meant to be bit-exact).
+        #[arg(long, default_value_t = 1e-12)]
+        obs_tol: f64,
+        /// Tolerance on max |Δreward| / max(1, |reward|).
+        #[arg(long, default_value_t = 1e-6)]
+        reward_tol: f64,
     },
     /// A task's observation and action sizes and a policy's parameter count.
     Inspect {
@@ -229,7 +238,12 @@ fn run(cli: Cli) -> Result<()> {
             best,
             trajectories,
         } => plot::plot_policy(&run, &out, best, trajectories),
-        Command::Conformance { reference } => conformance::conformance(&reference),
+        Command::Conformance {
+            reference,
+            mode,
+            obs_tol,
+            reward_tol,
+        } => conformance::conformance(&reference, mode, obs_tol, reward_tol),
         Command::Inspect {
             env,
             policy,

@@ -582,3 +582,37 @@ fn bad_input_gives_one_clear_line() {
     );
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn conformance_passes_on_the_fixture_and_fails_on_a_tampered_one() {
+    let fixture =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../zoac-envs/tests/fixtures/Hopper-v5.json");
+    let out = run_ok(zoac().arg("conformance").arg("--reference").arg(&fixture));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.matches("PASS").count(), 2, "{text}");
+    let d = scratch("conformance");
+    let mut v = json(&fixture);
+    let r = v["steps"][5]["reward"].as_f64().unwrap();
+    v["steps"][5]["reward"] = serde_json::json!(r + 0.5);
+    let tampered = d.join("tampered.json");
+    std::fs::write(&tampered, serde_json::to_string(&v).unwrap()).unwrap();
+    let out = zoac()
+        .arg("conformance")
+        .arg("--reference")
+        .arg(&tampered)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: conformance:") && err.contains("reward"),
+        "{err}"
+    );
+    bad(
+        &d,
+        &["conformance", "--reference", "nope.json"],
+        "nope.json",
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
