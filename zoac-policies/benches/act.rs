@@ -1,7 +1,10 @@
 //! Nanoseconds per `act` for every kind at Hopper's sizes (11 observations, 3 actions).
 //!
-//! Run with `cargo bench -p zoac-policies --bench act`. Each kind is timed over 15 repetitions
-//! of a batch of calls; the median, min and max ns per call are printed.
+//! Run with `cargo bench -p zoac-policies --bench act`. Each kind is timed over `REPS`
+//! repetitions of a batch of calls lasting about 0.1 s; printed are the median and best wall
+//! time per call, and the median *on-CPU* time per call of the thread (Linux
+//! `/proc/thread-self/schedstat`, `-` where unavailable), which other processes on a shared
+//! machine do not inflate.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use rand::SeedableRng;
@@ -11,7 +14,51 @@ use zoac_core::seed::ZRng;
 use zoac_core::{BoxSpace, Policy};
 use zoac_policies::PolicySpec;
 
-const REPS: usize = 15;
+const REPS: usize = 11;
+
+/// Nanoseconds this thread has spent on a CPU, if the kernel says.
+fn on_cpu_ns() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    text.split_whitespace().next()?.parse().ok()
+}
+
+fn median(xs: &mut [f64]) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    xs[xs.len() / 2]
+}
+
+/// Runs `f(k)` for k in 0..batch, batch calibrated to ~0.1 s; prints one table row.
+fn bench(label: &str, params: &str, mut f: impl FnMut(usize)) {
+    let mut batch = 16usize;
+    loop {
+        let t = Instant::now();
+        (0..batch).for_each(&mut f);
+        if t.elapsed().as_secs_f64() > 0.1 || batch > 1 << 28 {
+            break;
+        }
+        batch *= 2;
+    }
+    let (mut wall, mut cpu) = (Vec::with_capacity(REPS), Vec::with_capacity(REPS));
+    for _ in 0..REPS {
+        let c0 = on_cpu_ns();
+        let t = Instant::now();
+        (0..batch).for_each(&mut f);
+        wall.push(t.elapsed().as_nanos() as f64 / batch as f64);
+        if let (Some(a), Some(b)) = (c0, on_cpu_ns()) {
+            cpu.push((b - a) as f64 / batch as f64);
+        }
+    }
+    let best = wall.iter().copied().fold(f64::INFINITY, f64::min);
+    let cpu = if cpu.len() == REPS {
+        format!("{:.1}", median(&mut cpu))
+    } else {
+        "-".into()
+    };
+    println!(
+        "| {label} | {params} | {:.1} | {best:.1} | {cpu} |",
+        median(&mut wall)
+    );
+}
 
 fn time_kind(label: &str, spec: &str) {
     let (obs_dim, act_dim) = (11, 3);
@@ -28,62 +75,16 @@ fn time_kind(label: &str, spec: &str) {
         .map(|k| (0..obs_dim).map(|i| ((k * 13 + i) as f64).sin()).collect())
         .collect();
     let mut action = vec![0.0; act_dim];
-    // Calibrate the batch to about 20 ms.
-    let mut batch = 64usize;
-    loop {
-        let t = Instant::now();
-        for k in 0..batch {
-            p.act(black_box(&obs[k % 64]), &mut action).unwrap();
-        }
-        if t.elapsed().as_secs_f64() > 0.02 || batch > 1 << 26 {
-            break;
-        }
-        batch *= 2;
-    }
-    let mut ns = Vec::with_capacity(REPS);
-    for _ in 0..REPS {
-        let t = Instant::now();
-        for k in 0..batch {
-            p.act(black_box(&obs[k % 64]), &mut action).unwrap();
-            black_box(&action);
-        }
-        ns.push(t.elapsed().as_nanos() as f64 / batch as f64);
-    }
-    ns.sort_by(f64::total_cmp);
-    println!(
-        "| {label} | {} | {:.1} | {:.1} | {:.1} |",
-        p.num_params(),
-        ns[REPS / 2],
-        ns[0],
-        ns[REPS - 1]
-    );
-}
-
-/// Reference: the cost of the 128 `f64::tanh` calls a 64×64 MLP makes per `act`.
-fn time_tanh() {
-    let xs: Vec<f64> = (0..128).map(|i| (i as f64 - 64.0) / 20.0).collect();
-    let mut ns = Vec::with_capacity(REPS);
-    let batch = 20_000;
-    for _ in 0..REPS {
-        let t = Instant::now();
-        for _ in 0..batch {
-            let s: f64 = black_box(&xs).iter().map(|x| x.tanh()).sum();
-            black_box(s);
-        }
-        ns.push(t.elapsed().as_nanos() as f64 / batch as f64);
-    }
-    ns.sort_by(f64::total_cmp);
-    println!(
-        "| (reference: 128 × f64::tanh) | – | {:.1} | {:.1} | {:.1} |",
-        ns[REPS / 2],
-        ns[0],
-        ns[REPS - 1]
-    );
+    let d = p.num_params().to_string();
+    bench(label, &d, |k| {
+        p.act(black_box(&obs[k % 64]), &mut action).unwrap();
+        black_box(&action);
+    });
 }
 
 fn main() {
-    println!("ns per act, Hopper sizes (obs 11, act 3), median of {REPS} repetitions");
-    println!("| policy | params | median ns | min ns | max ns |");
+    println!("ns per act, Hopper sizes (obs 11, act 3); {REPS} repetitions of ~0.1 s");
+    println!("| policy | params | median ns | best ns | on-CPU ns (median) |");
     println!("|---|---|---|---|---|");
     time_kind("linear (matrix)", "linear");
     time_kind("toeplitz", "toeplitz");
@@ -99,5 +100,10 @@ fn main() {
         "decision table, 2 inputs × 3 bins (9 cells)",
         "decision-table",
     );
-    time_tanh();
+    // Reference: the 128 tanh calls (64 + 64 hidden units) of a 64×64 MLP's act.
+    let xs: Vec<f64> = (0..128).map(|i| (i as f64 - 64.0) / 20.0).collect();
+    bench("(reference: 128 × f64::tanh)", "–", |_| {
+        let s: f64 = black_box(&xs).iter().map(|x| x.tanh()).sum();
+        black_box(s);
+    });
 }
