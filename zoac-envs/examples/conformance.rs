@@ -3,11 +3,11 @@
 //! ```sh
 //! cargo run --release -p zoac-envs --example conformance -- [--one-step] [FILE.json ...]
 //! ```
-//! Without files it replays every MuJoCo fixture in `zoac-envs/tests/fixtures/`. Exits with
+//! Without files it replays every fixture in `zoac-envs/tests/fixtures/`. Exits with
 //! status 1 when a file fails (obs > 1e-12, reward > 1e-6 relative, or a flag differs).
 
 use std::path::PathBuf;
-use zoac_envs::conformance::{Mode, SUPPORTED, replay_file};
+use zoac_envs::conformance::{Mode, replay_file};
 
 fn main() {
     let mut mode = Mode::Trajectory;
@@ -21,10 +21,14 @@ fn main() {
     }
     if files.is_empty() {
         let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
-        files = SUPPORTED
-            .iter()
-            .map(|id| dir.join(format!("{id}.json")))
-            .collect();
+        files = std::fs::read_dir(&dir)
+            .map(|rd| {
+                rd.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "json"))
+                    .collect()
+            })
+            .unwrap_or_default();
+        files.sort();
     }
     let mut failed = false;
     for f in &files {

@@ -1,4 +1,5 @@
-//! Conformance replay: runs a task against a reference trajectory recorded from Python
+//! Conformance replay: runs a task (the nine MuJoCo tasks, Pendulum-v1,
+//! MountainCarContinuous-v0) against a reference trajectory recorded from Python
 //! Gymnasium 1.4.0 + MuJoCo 3.17.0 (`tools/record_reference.py`, layout of the spec's §7.1) and
 //! reports the largest differences.
 //!
@@ -17,6 +18,7 @@
 //! # Ok::<(), zoac_envs::EnvError>(())
 //! ```
 
+use crate::classic::{MountainCarContinuous, Pendulum, StateDtype};
 use crate::error::EnvError;
 use crate::mujoco::{
     Ant, HalfCheetah, Hopper, Humanoid, InvertedDoublePendulum, InvertedPendulum, MujocoFactory,
@@ -87,6 +89,12 @@ pub struct Meta {
     pub make_kwargs: serde_json::Value,
     /// Number of recorded steps.
     pub n_steps: usize,
+    /// Classic tasks: dtype of `init.state` (`"float64"` / `"float32"`).
+    #[serde(default)]
+    pub state_dtype_init: Option<String>,
+    /// Classic tasks: dtype of `steps[k].state`.
+    #[serde(default)]
+    pub state_dtype_steps: Option<String>,
 }
 
 /// A recorded MuJoCo state (`init`, or a step's post-step state).
@@ -106,6 +114,9 @@ pub struct State {
     /// Pre-step position of the next velocity term.
     #[serde(default)]
     pub vel_pos: Vec<F>,
+    /// Classic tasks: the state (`env.unwrapped.state`).
+    #[serde(default)]
+    pub state: Vec<F>,
 }
 
 /// One recorded step.
@@ -182,7 +193,8 @@ pub struct Report {
     pub reward_max_rel: f64,
     /// Step of `reward_max_rel`.
     pub reward_worst_step: usize,
-    /// max |Δqpos| and |Δqvel| (tells physics drift apart from observation bugs).
+    /// max |Δ| of the internal state after each step: qpos and qvel for MuJoCo tasks, the
+    /// state for classic ones (tells physics drift apart from observation bugs).
     pub state_max_abs: f64,
     /// Steps on which `terminated` or `truncated` differ.
     pub flag_mismatches: Vec<FlagMismatch>,
@@ -203,7 +215,7 @@ impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} ({}, {} steps): reset obs max|Δ| {:.3e}, obs max|Δ| {:.3e} (step {}), reward max rel|Δ| {:.3e} (step {}), qpos/qvel max|Δ| {:.3e}, flag mismatches {}",
+            "{} ({}, {} steps): reset obs max|Δ| {:.3e}, obs max|Δ| {:.3e} (step {}), reward max rel|Δ| {:.3e} (step {}), state max|Δ| {:.3e}, flag mismatches {}",
             self.env_id,
             self.mode,
             self.steps,
@@ -218,7 +230,7 @@ impl fmt::Display for Report {
     }
 }
 
-/// The MuJoCo task ids the replay supports.
+/// The task ids the replay supports: the nine MuJoCo tasks and the two classic ones.
 pub const SUPPORTED: &[&str] = &[
     InvertedPendulum::ID,
     InvertedDoublePendulum::ID,
@@ -229,6 +241,8 @@ pub const SUPPORTED: &[&str] = &[
     Swimmer::ID,
     Reacher::ID,
     Humanoid::ID,
+    Pendulum::ID,
+    MountainCarContinuous::ID,
 ];
 
 /// Reads a reference file and replays it.
@@ -255,6 +269,19 @@ pub fn replay(r: &Reference, mode: Mode) -> Result<Report, EnvError> {
         Swimmer::ID => run::<Swimmer>(r, mode),
         Reacher::ID => run::<Reacher>(r, mode),
         Humanoid::ID => run::<Humanoid>(r, mode),
+        Pendulum::ID => {
+            let mut env =
+                Pendulum::new(config::<crate::classic::PendulumConfig>(Pendulum::ID, r)?)?;
+            compare(&mut env, Pendulum::ID, r, mode)
+        }
+        MountainCarContinuous::ID => {
+            let c = config::<crate::classic::MountainCarContinuousConfig>(
+                MountainCarContinuous::ID,
+                r,
+            )?;
+            let mut env = MountainCarContinuous::new(c)?;
+            compare(&mut env, MountainCarContinuous::ID, r, mode)
+        }
         other => Err(EnvError::UnknownTask {
             id: other.to_string(),
             known: SUPPORTED.join(", "),
@@ -276,7 +303,120 @@ fn max_abs_diff(a: &[f64], b: &[F]) -> f64 {
     })
 }
 
-fn run<T: Task>(r: &Reference, mode: Mode) -> Result<Report, EnvError> {
+/// A task the replay can put into a recorded state.
+trait Replayable: Env {
+    /// Trajectory start: the recorded reset state; writes the reset observation.
+    fn start(&mut self, r: &Reference, obs: &mut [f64]) -> Result<(), EnvError>;
+    /// One-step mode: the state recorded before step `k`.
+    fn restore_before(
+        &mut self,
+        r: &Reference,
+        k: usize,
+        scratch: &mut [f64],
+    ) -> Result<(), EnvError>;
+    /// max |Δ| of the internal state after a step.
+    fn state_diff(&self, rec: &State) -> f64;
+}
+
+fn prev(r: &Reference, k: usize) -> Result<&State, EnvError> {
+    if k == 0 {
+        Ok(&r.init)
+    } else {
+        r.steps
+            .get(k - 1)
+            .map(|s| &s.state)
+            .ok_or_else(|| EnvError::Reference {
+                path: r.meta.env_id.clone(),
+                reason: format!("no step {}", k - 1),
+            })
+    }
+}
+
+impl<T: Task> Replayable for crate::mujoco::MujocoEnv<T> {
+    fn start(&mut self, r: &Reference, obs: &mut [f64]) -> Result<(), EnvError> {
+        self.reset_to(&floats(&r.init.qpos), &floats(&r.init.qvel), obs)
+    }
+    fn restore_before(
+        &mut self,
+        r: &Reference,
+        k: usize,
+        _scratch: &mut [f64],
+    ) -> Result<(), EnvError> {
+        let p = prev(r, k)?;
+        self.set_integration_state(&floats(&p.state_integration), &floats(&p.vel_pos))
+    }
+    fn state_diff(&self, rec: &State) -> f64 {
+        max_abs_diff(self.data().qpos(), &rec.qpos).max(max_abs_diff(self.data().qvel(), &rec.qvel))
+    }
+}
+
+fn state2(s: &State, id: &str) -> Result<[f64; 2], EnvError> {
+    match s.state[..] {
+        [a, b] => Ok([a.0, b.0]),
+        _ => Err(EnvError::Reference {
+            path: id.to_string(),
+            reason: format!("state has {} values, expected 2", s.state.len()),
+        }),
+    }
+}
+
+impl Replayable for Pendulum {
+    fn start(&mut self, r: &Reference, obs: &mut [f64]) -> Result<(), EnvError> {
+        self.set_state(state2(&r.init, Pendulum::ID)?, obs)
+    }
+    fn restore_before(
+        &mut self,
+        r: &Reference,
+        k: usize,
+        scratch: &mut [f64],
+    ) -> Result<(), EnvError> {
+        self.set_state(state2(prev(r, k)?, Pendulum::ID)?, scratch)
+    }
+    fn state_diff(&self, rec: &State) -> f64 {
+        max_abs_diff(&self.state(), &rec.state)
+    }
+}
+
+fn dtype(s: &Option<String>) -> StateDtype {
+    if s.as_deref() == Some("float32") {
+        StateDtype::F32
+    } else {
+        StateDtype::F64
+    }
+}
+
+impl Replayable for MountainCarContinuous {
+    fn start(&mut self, r: &Reference, obs: &mut [f64]) -> Result<(), EnvError> {
+        let s = state2(&r.init, MountainCarContinuous::ID)?;
+        self.set_state(s, dtype(&r.meta.state_dtype_init), obs)
+    }
+    fn restore_before(
+        &mut self,
+        r: &Reference,
+        k: usize,
+        scratch: &mut [f64],
+    ) -> Result<(), EnvError> {
+        let d = if k == 0 {
+            &r.meta.state_dtype_init
+        } else {
+            &r.meta.state_dtype_steps
+        };
+        self.set_state(
+            state2(prev(r, k)?, MountainCarContinuous::ID)?,
+            dtype(d),
+            scratch,
+        )
+    }
+    fn state_diff(&self, rec: &State) -> f64 {
+        max_abs_diff(&self.state(), &rec.state)
+    }
+}
+
+/// The task config from the reference's `make_kwargs` and time limit.
+fn config<C: serde::de::DeserializeOwned + Default>(
+    id: &str,
+    r: &Reference,
+) -> Result<C, EnvError> {
     let mut kwargs = match &r.meta.make_kwargs {
         serde_json::Value::Object(m) => m.clone(),
         _ => serde_json::Map::new(),
@@ -288,14 +428,27 @@ fn run<T: Task>(r: &Reference, mode: Mode) -> Result<Report, EnvError> {
             None => serde_json::Value::Null,
         },
     );
-    let config: T::Config = decode_config(T::ID, Some(&serde_json::Value::Object(kwargs)))?;
-    let factory = MujocoFactory::<T>::new(config)?;
+    decode_config(id, Some(&serde_json::Value::Object(kwargs)))
+}
+
+fn run<T: Task>(r: &Reference, mode: Mode) -> Result<Report, EnvError> {
+    let factory = MujocoFactory::<T>::new(config::<T::Config>(T::ID, r)?)?;
     let mut env = factory.make_env()?;
+    compare(&mut env, T::ID, r, mode)
+}
+
+fn compare<E: Replayable>(
+    env: &mut E,
+    id: &str,
+    r: &Reference,
+    mode: Mode,
+) -> Result<Report, EnvError> {
     let n = r.meta.n_steps.min(r.steps.len()).min(r.actions.len());
     let mut obs = vec![0.0; env.obs_dim()];
-    env.reset_to(&floats(&r.init.qpos), &floats(&r.init.qvel), &mut obs)?;
+    let mut scratch = vec![0.0; env.obs_dim()];
+    env.start(r, &mut obs)?;
     let mut report = Report {
-        env_id: T::ID.to_string(),
+        env_id: id.to_string(),
         mode,
         steps: n,
         reset_obs_max_abs: max_abs_diff(&obs, &r.init.obs),
@@ -312,12 +465,7 @@ fn run<T: Task>(r: &Reference, mode: Mode) -> Result<Report, EnvError> {
             break;
         };
         if mode == Mode::OneStep {
-            let prev = if k == 0 {
-                &r.init
-            } else {
-                &r.steps[k - 1].state
-            };
-            env.set_integration_state(&floats(&prev.state_integration), &floats(&prev.vel_pos))?;
+            env.restore_before(r, k, &mut scratch)?;
         }
         crate::error::check_len("actions[k]", action.len(), a.len())?;
         for (d, s) in action.iter_mut().zip(a) {
@@ -326,7 +474,7 @@ fn run<T: Task>(r: &Reference, mode: Mode) -> Result<Report, EnvError> {
         let step = env
             .step(&action, &mut obs)
             .map_err(|e| EnvError::Reference {
-                path: format!("{} step {k}", T::ID),
+                path: format!("{id} step {k}"),
                 reason: e.to_string(),
             })?;
         let d = max_abs_diff(&obs, &rec.state.obs);
@@ -341,9 +489,7 @@ fn run<T: Task>(r: &Reference, mode: Mode) -> Result<Report, EnvError> {
             report.reward_max_rel = rel;
             report.reward_worst_step = k;
         }
-        let sd = max_abs_diff(env.data().qpos(), &rec.state.qpos)
-            .max(max_abs_diff(env.data().qvel(), &rec.state.qvel));
-        report.state_max_abs = report.state_max_abs.max(sd);
+        report.state_max_abs = report.state_max_abs.max(env.state_diff(&rec.state));
         for (flag, ours, theirs) in [
             ("terminated", step.terminated, rec.terminated),
             ("truncated", step.truncated, rec.truncated),

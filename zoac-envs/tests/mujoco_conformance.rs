@@ -1,4 +1,4 @@
-//! Replays every committed MuJoCo reference (Gymnasium 1.4.0 + MuJoCo 3.17.0) in both modes:
+//! Replays every committed reference (Gymnasium 1.4.0 + MuJoCo 3.17.0) in both modes:
 //! observations within 1e-12 over all 200 steps, rewards within 1e-6 relative, flags identical.
 #![cfg(feature = "mujoco")]
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -53,6 +53,17 @@ fn reacher() {
 #[test]
 fn humanoid() {
     check("Humanoid-v5");
+}
+
+#[test]
+fn pendulum() {
+    check("Pendulum-v1");
+    check("Pendulum-v1.variant");
+}
+#[test]
+fn mountain_car_continuous() {
+    check("MountainCarContinuous-v0");
+    check("MountainCarContinuous-v0.variant");
 }
 
 #[test]
