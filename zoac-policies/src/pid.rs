@@ -286,6 +286,24 @@ impl Policy for Pid {
         self.prev_y.iter_mut().for_each(|x| *x = 0.0);
         self.has_prev = false;
     }
+    /// Integrators, previous measurements and the "has previous" flag (1 or 0), so a
+    /// checkpoint taken mid-episode continues exactly.
+    fn episode_state(&self) -> Vec<f64> {
+        let mut s = Vec::with_capacity(2 * self.integral.len() + 1);
+        s.extend_from_slice(&self.integral);
+        s.extend_from_slice(&self.prev_y);
+        s.push(if self.has_prev { 1.0 } else { 0.0 });
+        s
+    }
+    fn set_episode_state(&mut self, state: &[f64]) -> zoac_core::Result<()> {
+        let (ni, np) = (self.integral.len(), self.prev_y.len());
+        zoac_core::error::check_len("pid episode state", ni + np + 1, state.len())?;
+        zoac_core::error::check_finite("pid episode state", state)?;
+        self.integral.copy_from_slice(&state[..ni]);
+        self.prev_y.copy_from_slice(&state[ni..ni + np]);
+        self.has_prev = state[ni + np] != 0.0;
+        Ok(())
+    }
     fn clone_box(&self) -> Box<dyn Policy> {
         Box::new(self.clone())
     }
@@ -376,6 +394,25 @@ mod tests {
         }
         // Last step: y went 0.3 → 0.5 in 0.1: D = −2.
         assert!((a[0] + 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn episode_state_round_trips() {
+        let mut p = one_channel(0.3, 0.1, 1.0, 1.0);
+        let mut a = [0.0];
+        for s in [0.1, 0.5, -0.3] {
+            p.act(&[s, 0.0], &mut a).unwrap();
+        }
+        let mut q = p.clone();
+        q.reset();
+        q.set_episode_state(&p.episode_state()).unwrap();
+        let (mut x, mut y) = ([0.0], [0.0]);
+        for s in [0.2, -0.4, 0.9] {
+            p.act(&[s, 0.0], &mut x).unwrap();
+            q.act(&[s, 0.0], &mut y).unwrap();
+            assert_eq!(x, y);
+        }
+        assert!(q.set_episode_state(&[1.0]).is_err());
     }
 
     #[test]

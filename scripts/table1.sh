@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Table 1 of the paper: the maximum average evaluation return (10 deterministic episodes,
+# evaluated every 10 iterations) within the paper's budgets, per method, task and seed.
+#
+#   scripts/table1.sh [METHODS] [TASKS] [SEEDS]
+#   e.g. scripts/table1.sh "zoac-linear ars" "idp hopper halfcheetah" "0 1 2"
+#
+# Each run writes runs/table1/<method>-<task>-seed<k>/ (config, metrics.csv, summary.json);
+# scripts/summarize_table1.py turns them into the Markdown table of docs/results.md.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+METHODS="${1:-zoac-linear zoac-neural ars es}"
+TASKS="${2:-idp hopper halfcheetah}"
+SEEDS="${3:-0 1 2}"
+scripts/setup-mujoco.sh >/dev/null
+cargo build --release --quiet -p zoac-cli
+BIN=target/release/zoac
+config_for() { # method task -> config file
+  case "$1" in
+    zoac-linear) echo "configs/zoac-$2-linear.toml" ;;
+    zoac-neural) echo "configs/zoac-$2-neural.toml" ;;
+    ars) echo "configs/ars-$2.toml" ;;
+    es) echo "configs/es-$2.toml" ;;
+  esac
+}
+for m in $METHODS; do
+  for t in $TASKS; do
+    for s in $SEEDS; do
+      out="runs/table1/$m-$t-seed$s"
+      if [ -f "$out/summary.json" ]; then echo "skip $out (done)"; continue; fi
+      rm -rf "$out"
+      echo "== $m $t seed $s -> $out"
+      "$BIN" train --config "$(config_for "$m" "$t")" --seed "$s" --eval-every 10 --quiet --out "$out"
+    done
+  done
+done
