@@ -127,7 +127,7 @@ fn progress_bar(cfg: &RunConfig, quiet: bool, start: u64) -> ProgressBar {
     }
     let pb = ProgressBar::new(cfg.steps);
     let style = ProgressStyle::with_template(
-        "{prefix} [{bar:30}] {human_pos}/{human_len} steps · {per_sec} · ETA {eta} · {msg}",
+        "{prefix} [{bar:30}] {human_pos}/{human_len} steps · ETA {eta} · {msg}",
     )
     .map(|s| s.progress_chars("=> "));
     if let Ok(s) = style {
@@ -136,7 +136,7 @@ fn progress_bar(cfg: &RunConfig, quiet: bool, start: u64) -> ProgressBar {
     pb.set_prefix(format!("seed {}", cfg.train.seed));
     pb.set_position(start.min(cfg.steps));
     pb.reset_eta();
-    pb.set_message("eval —");
+    pb.set_message("— steps/s · eval —");
     pb
 }
 
@@ -188,11 +188,22 @@ fn run_one(
     let pb = progress_bar(cfg, quiet, trainer.env_steps());
     let log_lines = !quiet && pb.is_hidden();
     let (seed, steps) = (cfg.train.seed, cfg.steps);
+    let (mut sps, mut last_eval) = (None::<f64>, None::<f64>);
     let mut observer = |r: &IterReport| -> zoac_core::Result<Control> {
         metrics.write(r)?;
         pb.set_position(r.env_steps.min(steps));
+        if r.iter_time_s > 0.0 {
+            // Smoothed steps per second over the last iterations.
+            let now = r.iter_steps as f64 / r.iter_time_s;
+            sps = Some(sps.map_or(now, |s| 0.8 * s + 0.2 * now));
+        }
+        last_eval = r.eval_return.or(last_eval);
+        pb.set_message(format!(
+            "{} steps/s · eval {}",
+            sps.map_or("—".to_string(), |s| format!("{s:.0}")),
+            last_eval.map_or("—".to_string(), |e| format!("{e:.1}"))
+        ));
         if let Some(e) = r.eval_return {
-            pb.set_message(format!("eval {e:.1}"));
             if log_lines {
                 eprintln!(
                     "seed {seed}: iteration {}, {} steps, eval return {e:.2}",
