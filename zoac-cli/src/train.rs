@@ -203,13 +203,13 @@ fn run_one(
             sps.map_or("—".to_string(), |s| format!("{s:.0}")),
             last_eval.map_or("—".to_string(), |e| format!("{e:.1}"))
         ));
-        if let Some(e) = r.eval_return {
-            if log_lines {
-                eprintln!(
-                    "seed {seed}: iteration {}, {} steps, eval return {e:.2}",
-                    r.iteration, r.env_steps
-                );
-            }
+        if let Some(e) = r.eval_return
+            && log_lines
+        {
+            eprintln!(
+                "seed {seed}: iteration {}, {} steps, eval return {e:.2}",
+                r.iteration, r.env_steps
+            );
         }
         Ok(Control::Continue)
     };
