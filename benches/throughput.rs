@@ -38,15 +38,15 @@ use rayon::ThreadPool;
 use std::error::Error;
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 use zoac::core::seed::ZRng;
 use zoac::core::{
-    Algorithm, Critic, Env, EnvFactory, MlpCritic, MlpCriticConfig, Policy, TrainConfig, Trainer,
-    ZoacConfig,
+    Algorithm, BoxSpace, Critic, Env, EnvFactory, MlpCritic, MlpCriticConfig, Policy, Step,
+    TrainConfig, Trainer, ZoacConfig,
 };
 use zoac::envs::mujoco::{
-    Data, HalfCheetah, HalfCheetahConfig, Hopper, HopperConfig, MujocoFactory, Task,
+    Data, HalfCheetah, HalfCheetahConfig, Hopper, HopperConfig, MujocoEnv, MujocoFactory, Task,
 };
 use zoac::policies::{Linear, LinearConfig, Mlp, MlpConfig};
 
@@ -109,25 +109,177 @@ impl Case {
     }
 }
 
-/// One row of the table.
-#[derive(Clone, Debug)]
-struct Row {
-    case: &'static str,
-    threads: usize,
-    raw: f64,
-    g_best: f64,
-    g_mix: f64,
-    flops: f64,
-    limit: f64,
-    e2e: f64,
-    no_critic: f64,
-    critic_ms: f64,
-    steps_per_iter: f64,
-    theta_sum: f64,
-}
-
 // ---------------------------------------------------------------------------------------------
 // (1) Raw physics.
+
+/// One recorded training episode: the state after its reset and the actions applied.
+#[derive(Clone, Debug, Default)]
+struct Episode {
+    qpos: Vec<f64>,
+    qvel: Vec<f64>,
+    /// `steps × nu`, row-major.
+    actions: Vec<f64>,
+}
+
+/// A task instance that records what training does to it (for the replay); used only in an
+/// untimed recording run.
+struct Recorder<T: Task> {
+    env: MujocoEnv<T>,
+    current: Option<Episode>,
+    log: Arc<Mutex<Vec<Episode>>>,
+}
+
+impl<T: Task> Recorder<T> {
+    fn flush(&mut self) {
+        if let Some(e) = self.current.take()
+            && !e.actions.is_empty()
+            && let Ok(mut log) = self.log.lock()
+        {
+            log.push(e);
+        }
+    }
+}
+
+impl<T: Task> Drop for Recorder<T> {
+    fn drop(&mut self) {
+        self.flush();
+    }
+}
+
+impl<T: Task> Env for Recorder<T> {
+    fn obs_dim(&self) -> usize {
+        self.env.obs_dim()
+    }
+    fn act_dim(&self) -> usize {
+        self.env.act_dim()
+    }
+    fn action_space(&self) -> BoxSpace {
+        self.env.action_space()
+    }
+    fn observation_space(&self) -> BoxSpace {
+        self.env.observation_space()
+    }
+    fn max_episode_steps(&self) -> Option<usize> {
+        self.env.max_episode_steps()
+    }
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> zoac::core::Result<()> {
+        self.flush();
+        self.env.reset(seed, obs)?;
+        self.current = Some(Episode {
+            qpos: self.env.data().qpos().to_vec(),
+            qvel: self.env.data().qvel().to_vec(),
+            actions: Vec::new(),
+        });
+        Ok(())
+    }
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> zoac::core::Result<Step> {
+        if let Some(e) = self.current.as_mut() {
+            e.actions.extend_from_slice(action);
+        }
+        self.env.step(action, obs)
+    }
+}
+
+/// Aggregate env steps/s (wall, on-CPU) of `threads` MjData replaying recorded training
+/// episodes at once: per episode `mj_resetData`, qpos/qvel, `mj_forward` (untimed), then per
+/// step ctrl := action and `mj_step` × frame_skip (timed). Each repetition replays a random
+/// sample of the episodes, `RAW_STEPS` steps per thread.
+fn raw_replay<T: Task>(
+    pool: &ThreadPool,
+    factory: &MujocoFactory<T>,
+    episodes: &[Episode],
+) -> BoxResult<(f64, f64)> {
+    let threads = pool.current_num_threads();
+    let frame_skip = T::frame_skip(factory.config());
+    let model = factory.model();
+    let nu = usize::try_from(model.nu())?.max(1);
+    if episodes.is_empty() {
+        return Err("no episodes recorded".into());
+    }
+    let mut datas = Vec::with_capacity(threads);
+    for _ in 0..threads {
+        datas.push(Mutex::new(Data::try_new(model.clone())?));
+    }
+    let run = |rep: usize| -> Vec<(f64, f64)> {
+        pool.broadcast(|ctx| {
+            let i = ctx.index();
+            let Some(Ok(mut data)) = datas.get(i).map(|d| d.lock()) else {
+                return (0.0, 0.0);
+            };
+            let mut rng = ZRng::seed_from_u64((rep * 1000 + i) as u64);
+            let (mut busy, mut busy_cpu) = (0.0, 0.0);
+            let mut done = 0usize;
+            while done < RAW_STEPS {
+                let Some(e) = episodes.get(rng.random_range(0..episodes.len())) else {
+                    break;
+                };
+                data.reset();
+                data.qpos_mut().copy_from_slice(&e.qpos);
+                data.qvel_mut().copy_from_slice(&e.qvel);
+                data.forward();
+                let c = thread_cpu();
+                let t = Instant::now();
+                for a in e.actions.chunks_exact(nu).take(RAW_STEPS - done) {
+                    data.ctrl_mut().copy_from_slice(a);
+                    for _ in 0..frame_skip {
+                        data.step();
+                    }
+                    done += 1;
+                }
+                busy += t.elapsed().as_secs_f64();
+                busy_cpu += thread_cpu() - c;
+            }
+            (done as f64 / busy, done as f64 / busy_cpu)
+        })
+    };
+    run(1 << 40); // warm-up
+    let (mut wall, mut cpu) = (Vec::new(), Vec::new());
+    for r in 0..RAW_REPS {
+        let per_thread = run(r);
+        wall.push(per_thread.iter().map(|x| x.0).sum());
+        cpu.push(per_thread.iter().map(|x| x.1).sum());
+    }
+    Ok((median(wall), median(cpu)))
+}
+
+/// Runs the end-to-end training once, untimed, through [`Recorder`]s: the same seed and
+/// iterations as the timed run, so the very episodes it steps.
+fn record_episodes<T: Task, P: Policy + Clone>(
+    case: &Case,
+    factory: &MujocoFactory<T>,
+    policy: P,
+) -> BoxResult<Vec<Episode>>
+where
+    MujocoFactory<T>: EnvFactory<Env = MujocoEnv<T>>,
+{
+    let log = Arc::new(Mutex::new(Vec::new()));
+    {
+        let (f, l) = (factory.clone(), log.clone());
+        let make = move || -> zoac::core::Result<Recorder<T>> {
+            Ok(Recorder {
+                env: f.make()?,
+                current: None,
+                log: l.clone(),
+            })
+        };
+        let mut trainer = Trainer::new(train_config(case, true), make, policy)?;
+        for _ in 0..WARMUP_ITERS + BLOCKS * BLOCK_ITERS {
+            trainer.iterate()?;
+        }
+    }
+    let episodes = std::mem::take(&mut *log.lock().map_err(|_| "recorder log poisoned")?);
+    Ok(episodes)
+}
+
+/// The run settings of a case.
+fn train_config(case: &Case, use_critic: bool) -> TrainConfig {
+    TrainConfig {
+        seed: 7,
+        algorithm: Algorithm::Zoac(case.zoac(use_critic)),
+        eval_every: 0,
+        ..TrainConfig::default()
+    }
+}
 
 /// Aggregate env steps/s of `threads` MjData stepping at once (`mj_step` × frame_skip, random
 /// ctrl). `unhealthy` says when to reset (as the task would terminate); resets are not timed.
@@ -135,7 +287,7 @@ fn raw_physics<T: Task>(
     pool: &ThreadPool,
     factory: &MujocoFactory<T>,
     unhealthy: fn(&Data) -> bool,
-) -> BoxResult<f64> {
+) -> BoxResult<(f64, f64)> {
     let threads = pool.current_num_threads();
     let frame_skip = T::frame_skip(factory.config());
     let model = factory.model();
@@ -144,17 +296,17 @@ fn raw_physics<T: Task>(
     for _ in 0..threads {
         datas.push(Mutex::new(Data::try_new(model.clone())?));
     }
-    let run = |rep: usize| -> Vec<f64> {
+    let run = |rep: usize| -> Vec<(f64, f64)> {
         pool.broadcast(|ctx| {
             let i = ctx.index();
             let Some(slot) = datas.get(i) else {
-                return 0.0;
+                return (0.0, 0.0);
             };
             let Ok(mut data) = slot.lock() else {
-                return 0.0;
+                return (0.0, 0.0);
             };
             let mut rng = ZRng::seed_from_u64((rep * 1000 + i) as u64);
-            let mut busy = 0.0;
+            let (mut busy, mut busy_cpu) = (0.0, 0.0);
             let mut done = 0usize;
             while done < RAW_STEPS {
                 // Reset (untimed): qpos0 plus a little noise, as the tasks do.
@@ -163,6 +315,7 @@ fn raw_physics<T: Task>(
                     *q += rng.random_range(-5e-3..5e-3);
                 }
                 data.forward();
+                let c = thread_cpu();
                 let t = Instant::now();
                 let mut k = 0usize;
                 while k < 1000 && done < RAW_STEPS {
@@ -179,13 +332,19 @@ fn raw_physics<T: Task>(
                     }
                 }
                 busy += t.elapsed().as_secs_f64();
+                busy_cpu += thread_cpu() - c;
             }
-            done as f64 / busy
+            (done as f64 / busy, done as f64 / busy_cpu)
         })
     };
-    run(usize::MAX / 2000); // warm-up
-    let reps: Vec<f64> = (0..RAW_REPS).map(|r| run(r).iter().sum()).collect();
-    Ok(median(reps))
+    run(1 << 40); // warm-up
+    let (mut wall, mut cpu) = (Vec::new(), Vec::new());
+    for r in 0..RAW_REPS {
+        let per_thread = run(r);
+        wall.push(per_thread.iter().map(|x| x.0).sum());
+        cpu.push(per_thread.iter().map(|x| x.1).sum());
+    }
+    Ok((median(wall), median(cpu)))
 }
 
 fn hopper_unhealthy(d: &Data) -> bool {
@@ -268,7 +427,8 @@ impl Shape {
     }
 }
 
-/// Seconds per product (median) of `shape` on each thread of `pool`, all threads at once.
+/// Seconds per product (best repetition) of `shape` on each thread of `pool`, all threads at
+/// once.
 fn gemm_times(pool: &ThreadPool, shape: Shape) -> Vec<f64> {
     let Shape {
         m, k, n, a_t, b_t, ..
@@ -300,7 +460,8 @@ fn gemm_times(pool: &ThreadPool, shape: Shape) -> Vec<f64> {
                 ts.push(t.elapsed().as_secs_f64() / per as f64);
             }
         }
-        median(ts)
+        // The best repetition: the product's own speed, without preemption by other load.
+        ts.iter().copied().fold(f64::INFINITY, f64::min)
     })
 }
 
@@ -330,37 +491,134 @@ fn gemm_rate(pool: &ThreadPool, shapes: &[Shape]) -> (f64, f64) {
 // ---------------------------------------------------------------------------------------------
 // (4) End-to-end.
 
-/// (median block env steps/s, mean steps per iteration, Σθ at the end).
+/// What an end-to-end measurement gives.
+#[derive(Clone, Copy, Debug)]
+struct E2e {
+    /// Median block env steps/s (wall clock).
+    rate: f64,
+    /// Median block env steps per on-CPU second of the process, times the threads.
+    cpu_rate: f64,
+    /// Mean env steps per iteration.
+    steps_per_iter: f64,
+    /// Σθ at the end.
+    theta_sum: f64,
+    /// Share of the machine's CPU used by other processes meanwhile.
+    others_cpu: f64,
+}
+
 fn end_to_end<F: EnvFactory, P: Policy + Clone>(
     pool: &ThreadPool,
     config: TrainConfig,
     factory: F,
     policy: P,
-) -> BoxResult<(f64, f64, f64)> {
+) -> BoxResult<E2e> {
     let mut trainer = Trainer::new(config, factory, policy)?;
-    pool.install(|| -> BoxResult<(f64, f64, f64)> {
+    pool.install(|| -> BoxResult<E2e> {
         for _ in 0..WARMUP_ITERS {
             trainer.iterate()?;
         }
+        let threads = rayon::current_num_threads() as f64;
         let mut rates = Vec::with_capacity(BLOCKS);
+        let mut cpu_rates = Vec::with_capacity(BLOCKS);
         let mut steps_total = 0u64;
+        let cpu0 = CpuSample::now();
         for _ in 0..BLOCKS {
+            let c = process_cpu();
             let t = Instant::now();
             let mut steps = 0u64;
             for _ in 0..BLOCK_ITERS {
                 steps += trainer.iterate()?.iter_steps;
             }
             rates.push(steps as f64 / t.elapsed().as_secs_f64());
+            cpu_rates.push(steps as f64 * threads / (process_cpu() - c));
             steps_total += steps;
         }
-        let per_iter = steps_total as f64 / (BLOCKS * BLOCK_ITERS) as f64;
-        Ok((median(rates), per_iter, trainer.theta().iter().sum()))
+        let others_cpu = cpu0.others_share();
+        Ok(E2e {
+            rate: median(rates),
+            cpu_rate: median(cpu_rates),
+            steps_per_iter: steps_total as f64 / (BLOCKS * BLOCK_ITERS) as f64,
+            theta_sum: trainer.theta().iter().sum(),
+            others_cpu,
+        })
     })
 }
 
-/// Median seconds of the critic's `values` (over rows + a few bootstrap rows) and `fit` on one
-/// iteration's rows, on the calling thread.
-fn critic_time(case: &Case, obs_dim: usize) -> BoxResult<f64> {
+/// On-CPU seconds of the calling thread (`/proc/thread-self/schedstat`, ns resolution).
+fn thread_cpu() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
+}
+
+/// On-CPU seconds of all threads of this process (sum of `/proc/self/task/*/schedstat`).
+/// Threads that ended in between are lost, so only differences over a stretch in which the
+/// same threads live (one pool) are meaningful.
+fn process_cpu() -> f64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return f64::NAN;
+    };
+    dir.filter_map(|e| e.ok())
+        .filter_map(|e| std::fs::read_to_string(e.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .sum::<f64>()
+        * 1e-9
+}
+
+/// Jiffies from `/proc/stat` (all CPUs: busy, total) and `/proc/self/stat` (this process).
+#[derive(Clone, Copy, Debug)]
+struct CpuSample {
+    busy: f64,
+    total: f64,
+    own: f64,
+}
+
+impl CpuSample {
+    fn now() -> Option<CpuSample> {
+        let stat = std::fs::read_to_string("/proc/stat").ok()?;
+        let v: Vec<f64> = stat
+            .lines()
+            .next()?
+            .split_whitespace()
+            .skip(1)
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        // user nice system idle iowait irq softirq steal
+        let total: f64 = v.iter().take(8).sum();
+        let idle = v.get(3)? + v.get(4)?;
+        let me = std::fs::read_to_string("/proc/self/stat").ok()?;
+        // After the parenthesised name, utime and stime are the 12th and 13th fields.
+        let rest = me.rsplit_once(')')?.1;
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        let own = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+        Some(CpuSample {
+            busy: total - idle,
+            total,
+            own,
+        })
+    }
+}
+
+trait OthersShare {
+    /// Share of all CPUs' time used by other processes since this sample (NaN if unknown).
+    fn others_share(&self) -> f64;
+}
+
+impl OthersShare for Option<CpuSample> {
+    fn others_share(&self) -> f64 {
+        match (self, CpuSample::now()) {
+            (Some(a), Some(b)) if b.total > a.total => {
+                ((b.busy - a.busy) - (b.own - a.own)).max(0.0) / (b.total - a.total)
+            }
+            _ => f64::NAN,
+        }
+    }
+}
+
+/// (wall, on-CPU) median seconds of the critic's `values` (rows + one bootstrap row per
+/// worker) and `fit` on one iteration's rows, on the calling thread.
+fn critic_time(case: &Case, obs_dim: usize) -> BoxResult<(f64, f64)> {
     let cfg = case.zoac(true).critic;
     let mut critic = MlpCritic::<f32>::new(obs_dim, &cfg, &mut ZRng::seed_from_u64(1))?;
     let rows = case.rows();
@@ -370,19 +628,55 @@ fn critic_time(case: &Case, obs_dim: usize) -> BoxResult<f64> {
         .collect();
     let targets: Vec<f64> = (0..rows).map(|_| r.random_range(-5.0..50.0)).collect();
     let mut values = vec![0.0; rows + case.workers];
-    let mut ts = Vec::new();
-    for rep in 0..8 {
+    let (mut wall, mut cpu) = (Vec::new(), Vec::new());
+    for rep in 0..10 {
+        let c = thread_cpu();
         let t = Instant::now();
         critic.values(&obs, &mut values)?;
         critic.fit(&obs[..rows * obs_dim], &targets, &mut r)?;
         if rep > 0 {
-            ts.push(t.elapsed().as_secs_f64());
+            wall.push(t.elapsed().as_secs_f64());
+            cpu.push(thread_cpu() - c);
         }
     }
-    Ok(median(ts))
+    Ok((median(wall), median(cpu)))
 }
 
 // ---------------------------------------------------------------------------------------------
+
+/// One row of the table: one case on one thread count.
+#[derive(Clone, Debug)]
+struct Row {
+    case: &'static str,
+    threads: usize,
+    /// Raw physics env steps/s replaying the training episodes: wall clock, and per on-CPU
+    /// second.
+    raw: f64,
+    raw_cpu: f64,
+    /// The same with random ctrl (wall, on-CPU).
+    raw_random: (f64, f64),
+    /// G: best shape, and the flop-weighted mix, GFLOP/s over all threads.
+    g_best: f64,
+    g_mix: f64,
+    /// F: critic flops per env step.
+    flops: f64,
+    /// With and without the critic.
+    e2e: E2e,
+    no_critic: E2e,
+    /// Critic alone on one thread, one iteration: wall and on-CPU seconds.
+    critic_s: (f64, f64),
+    /// Rows of that critic timing.
+    rows: usize,
+}
+
+impl Row {
+    fn limit(&self) -> f64 {
+        1.0 / (1.0 / self.raw + self.flops / (self.g_best * 1e9))
+    }
+    fn limit_cpu(&self) -> f64 {
+        1.0 / (1.0 / self.raw_cpu + self.flops / (self.g_best * 1e9))
+    }
+}
 
 fn run_case<T: Task>(
     case: &Case,
@@ -390,58 +684,73 @@ fn run_case<T: Task>(
     unhealthy: fn(&Data) -> bool,
 ) -> BoxResult<Vec<Row>>
 where
-    MujocoFactory<T>: EnvFactory,
+    MujocoFactory<T>: EnvFactory<Env = MujocoEnv<T>>,
 {
-    let probe = factory.make()?;
+    let probe = factory.make_env()?;
     let (od, ad) = (probe.obs_dim(), probe.act_dim());
     let bounds = probe.action_space();
     drop(probe);
+    match case.policy {
+        PolicyKind::Linear => {
+            let p = Linear::new(od, ad, &LinearConfig::default())?;
+            run_case_with(case, factory, p, unhealthy)
+        }
+        PolicyKind::Neural => {
+            let mut rng = ZRng::seed_from_u64(3);
+            let p = Mlp::new(od, ad, &bounds, &MlpConfig::default(), &mut rng)?;
+            run_case_with(case, factory, p, unhealthy)
+        }
+    }
+}
+
+fn run_case_with<T: Task, P: Policy + Clone>(
+    case: &Case,
+    factory: MujocoFactory<T>,
+    policy: P,
+    unhealthy: fn(&Data) -> bool,
+) -> BoxResult<Vec<Row>>
+where
+    MujocoFactory<T>: EnvFactory<Env = MujocoEnv<T>>,
+{
+    let od = policy.obs_dim();
     let critic = MlpCritic::<f32>::new(od, &case.zoac(true).critic, &mut ZRng::seed_from_u64(0))?;
     let flops = critic.flops_per_sample_forward() + 3.0 * critic.flops_per_sample_fit();
     let shapes = critic_shapes(od, 256, case.batch());
     let critic_s = critic_time(case, od)?;
+    let episodes = record_episodes(case, &factory, policy.clone())?;
     let mut rows = Vec::new();
     for threads in THREADS {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()?;
-        let raw = raw_physics(&pool, &factory, unhealthy)?;
+        let raw = raw_replay(&pool, &factory, &episodes)?;
+        let raw_random = raw_physics(&pool, &factory, unhealthy)?;
         let (g_best, g_mix) = gemm_rate(&pool, &shapes);
-        let limit = 1.0 / (1.0 / raw + flops / (g_best * 1e9));
-        let run = |use_critic: bool| -> BoxResult<(f64, f64, f64)> {
-            let config = TrainConfig {
-                seed: 7,
-                algorithm: Algorithm::Zoac(case.zoac(use_critic)),
-                eval_every: 0,
-                ..TrainConfig::default()
-            };
-            match case.policy {
-                PolicyKind::Linear => {
-                    let p = Linear::new(od, ad, &LinearConfig::default())?;
-                    end_to_end(&pool, config, factory.clone(), p)
-                }
-                PolicyKind::Neural => {
-                    let mut rng = ZRng::seed_from_u64(3);
-                    let p = Mlp::new(od, ad, &bounds, &MlpConfig::default(), &mut rng)?;
-                    end_to_end(&pool, config, factory.clone(), p)
-                }
-            }
-        };
-        let (e2e, steps_per_iter, theta_sum) = run(true)?;
-        let (no_critic, _, _) = run(false)?;
+        let e2e = end_to_end(
+            &pool,
+            train_config(case, true),
+            factory.clone(),
+            policy.clone(),
+        )?;
+        let no_critic = end_to_end(
+            &pool,
+            train_config(case, false),
+            factory.clone(),
+            policy.clone(),
+        )?;
         let row = Row {
             case: case.name,
             threads,
-            raw,
+            raw: raw.0,
+            raw_cpu: raw.1,
+            raw_random,
             g_best,
             g_mix,
             flops,
-            limit,
             e2e,
             no_critic,
-            critic_ms: critic_s * 1e3,
-            steps_per_iter,
-            theta_sum,
+            critic_s,
+            rows: case.rows(),
         };
         eprintln!("{row:?}");
         rows.push(row);
@@ -455,40 +764,71 @@ fn loadavg() -> String {
         .unwrap_or_else(|_| "?".into())
 }
 
+fn ratio(r: &Row, rows: &[Row], f: impl Fn(&Row) -> f64) -> String {
+    rows.iter()
+        .find(|o| o.case == r.case && o.threads == 1 && r.threads != 1)
+        .map_or(String::new(), |o| format!("{:.2}×", f(r) / f(o)))
+}
+
+/// The wall-clock table (what the issue asks for).
 fn table(rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| case | thr | raw physics steps/s | G GFLOP/s (best; mix) | F kFLOP/step | limit steps/s | end-to-end steps/s | e2e / limit | e2e 2t/1t | raw 2t/1t | no-critic steps/s | critic ms/iter (1 thr) |"
+        "| case | thr | raw physics steps/s (random ctrl) | G GFLOP/s best (mix) | F kFLOP/step | limit steps/s | end-to-end steps/s | e2e / limit | e2e 2t/1t | raw 2t/1t | no-critic steps/s | others' CPU |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
     for r in rows {
-        let one = rows
-            .iter()
-            .find(|o| o.case == r.case && o.threads == 1 && r.threads != 1);
-        let (e2e_sc, raw_sc) = match one {
-            Some(o) => (
-                format!("{:.2}×", r.e2e / o.e2e),
-                format!("{:.2}×", r.raw / o.raw),
-            ),
-            None => ("".into(), "".into()),
-        };
         let _ = writeln!(
             s,
-            "| {} | {} | {:.0} | {:.1}; {:.1} | {:.0} | {:.0} | {:.0} | {:.0} % | {} | {} | {:.0} | {:.1} |",
+            "| {} | {} | {:.0} ({:.0}) | {:.1} ({:.1}) | {:.0} | {:.0} | {:.0} | {:.0} % | {} | {} | {:.0} | {:.0} % |",
             r.case,
             r.threads,
             r.raw,
+            r.raw_random.0,
             r.g_best,
             r.g_mix,
             r.flops / 1e3,
-            r.limit,
-            r.e2e,
-            100.0 * r.e2e / r.limit,
-            e2e_sc,
-            raw_sc,
-            r.no_critic,
-            r.critic_ms,
+            r.limit(),
+            r.e2e.rate,
+            100.0 * r.e2e.rate / r.limit(),
+            ratio(r, rows, |x| x.e2e.rate),
+            ratio(r, rows, |x| x.raw),
+            r.no_critic.rate,
+            100.0 * r.e2e.others_cpu,
+        );
+    }
+    s
+}
+
+/// The same on an on-CPU basis (per second of CPU actually given to the threads), and the
+/// critic alone.
+fn table_cpu(rows: &[Row]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| case | thr | raw physics (random ctrl) | limit | end-to-end | e2e / limit | e2e 2t/1t | no-critic | critic alone, 1 thr: ms/iter wall, on-CPU (GFLOP/s on-CPU) |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.0} ({:.0}) | {:.0} | {:.0} | {:.0} % | {} | {:.0} | {:.1}, {:.1} ({:.0}) |",
+            r.case,
+            r.threads,
+            r.raw_cpu,
+            r.raw_random.1,
+            r.limit_cpu(),
+            r.e2e.cpu_rate,
+            100.0 * r.e2e.cpu_rate / r.limit_cpu(),
+            ratio(r, rows, |x| x.e2e.cpu_rate),
+            r.no_critic.cpu_rate,
+            r.critic_s.0 * 1e3,
+            r.critic_s.1 * 1e3,
+            r.flops * r.rows as f64 / (r.critic_s.1 * 1e9),
         );
     }
     s
@@ -504,11 +844,11 @@ fn notes(cases: &[Case], rows: &[Row]) -> String {
         let spi = rows
             .iter()
             .find(|r| r.case == c.name)
-            .map_or(f64::NAN, |r| r.steps_per_iter);
+            .map_or(f64::NAN, |r| r.e2e.steps_per_iter);
         let _ = writeln!(
             s,
-            "- `{}`: n = {}, N = {}, H = {}, L = {} → {} rows/iteration at most ({:.0} on average: \
-             segments are cut by episode ends), minibatch {}.",
+            "- `{}`: n = {}, N = {}, H = {}, L = {} → at most {} rows per iteration ({:.0} on \
+             average: segments are cut by episode ends), minibatch {}.",
             c.name,
             c.workers,
             c.rollout_len,
@@ -519,15 +859,17 @@ fn notes(cases: &[Case], rows: &[Row]) -> String {
             c.batch()
         );
     }
+    let _ = writeln!(s);
     for t in THREADS {
         let sums: Vec<String> = rows
             .iter()
             .filter(|r| r.threads == t)
-            .map(|r| format!("{:.6e}", r.theta_sum))
+            .map(|r| format!("{:.9e}", r.e2e.theta_sum))
             .collect();
         let _ = writeln!(
             s,
-            "\nΣθ after the timed iterations, {t} thread(s): {}.",
+            "Σθ after the timed iterations, {t} thread(s): {} (equal across thread counts: \
+             the run is deterministic).",
             sums.join(", ")
         );
     }
@@ -654,7 +996,7 @@ where
 
 fn main() -> BoxResult<()> {
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
-    let cases = vec![
+    let cases = [
         Case {
             name: "hopper-linear",
             policy: PolicyKind::Linear,
@@ -710,8 +1052,9 @@ fn main() -> BoxResult<()> {
         }
     }
     let t = table(&rows);
+    let tc = table_cpu(&rows);
     let n = notes(&chosen, &rows);
-    println!("\n{t}\n{n}");
+    println!("\n{t}\nOn-CPU basis (env steps per CPU-second given to the threads):\n\n{tc}\n{n}");
     let load_after = loadavg();
     println!(
         "load average before / after: {load_before} / {load_after}; {:.0} s",
@@ -731,21 +1074,40 @@ fn main() -> BoxResult<()> {
             .unwrap_or_default();
         let body = format!(
             "Command: `cargo bench --bench throughput` (source: `benches/throughput.rs`, which \
-             documents each measurement). Measured {date} at commit {commit} (working tree may \
-             differ), on a 2-core machine shared with other builds (load average before / after: \
-             {load_before} / {load_after}).\n\n\
-             - raw physics: `mj_step` × frame_skip alone, one `MjData` per thread, random ctrl, \
-             resets untimed; steps/s summed over threads.\n\
+             documents each measurement; `-- hopper` etc. runs a subset without writing here). \
+             Measured {date} at commit {commit}, on the 2-core development machine shared with \
+             other builds and runs (load average before / after: {load_before} / \
+             {load_after}).\n\n\
+             - raw physics: `mj_step` × frame_skip alone (mujoco-rs `MjData::step`), one `MjData` \
+             per thread on the task's model, all threads at once, steps/s summed over threads. \
+             The ctrl sequences are the training's own: an untimed run of the same training \
+             (same seed and iterations) records every episode's reset state and actions, and \
+             the threads replay random episodes of it (resets untimed), so the physics is \
+             bit-for-bit the trained trajectories. In brackets: uniform random ctrl instead, \
+             resets when Hopper is unhealthy or every 1000 steps.\n\
              - G: nalgebra `gemm` (f32) at the critic's five product shapes and strides at its \
-             minibatch size, one product per thread at once (`matrixmultiply` is single-threaded \
-             here); best shape, and the flop-weighted mix.\n\
-             - F = f_fwd + M · f_fit per env step, f_fwd = `MlpCritic::flops_per_sample_forward`, \
-             f_fit = `MlpCritic::flops_per_sample_fit` (forward + backward products).\n\
-             - limit = 1 / (1/raw + F/G_best); end-to-end: `Trainer::iterate` with \
-             `eval_every = 0`, median of {BLOCKS} blocks of {BLOCK_ITERS} iterations after \
-             {WARMUP_ITERS} warm-up.\n\
-             - no-critic: the same training with `use_critic = false`; critic ms/iter: \
-             `values` + `fit` on one iteration's rows, alone on one thread.\n\n{t}\n{n}"
+             minibatch size (`W1·X`, `W2·A1`, `δ2·A1ᵀ`, `W2ᵀ·δ2`, `δ1·Xᵀ`), one product per \
+             thread at once, best repetition: nalgebra's `matrixmultiply` is built without its \
+             `threading` feature, so one `gemm` uses one core and G on 2 threads is two \
+             concurrent products. G = the best shape; in brackets the flop-weighted mix.\n\
+             - F = f_fwd + M · f_fit per env step: f_fwd = \
+             `MlpCritic::flops_per_sample_forward` (the value pass over every visited state: \
+             2·Σ fan_in·fan_out + biases), f_fit = `MlpCritic::flops_per_sample_fit` (forward \
+             products + `δAᵀ` + `Wᵀδ` ≈ forward + 2 × forward, minus the unneeded input-layer \
+             `Wᵀδ`), M = 3.\n\
+             - limit = 1 / (1/raw + F/G); end-to-end: `Trainer::iterate` (`eval_every = 0`), \
+             median of {BLOCKS} blocks of {BLOCK_ITERS} iterations after {WARMUP_ITERS} warm-up \
+             iterations; steps/s = env steps the iterations report / wall time.\n\
+             - no-critic: the same training with `use_critic = false` (rollouts + actor step).\n\
+             - others' CPU: share of the machine's CPU time (`/proc/stat`) used by other \
+             processes during the end-to-end blocks. Where it is high, the wall-clock figures \
+             understate this code, and the 2-thread ones most.\n\
+             - on-CPU basis: the same rates per second of CPU the threads actually got \
+             (`/proc/*/schedstat`): raw per thread, end-to-end as steps × threads / CPU time of \
+             the process (idle rayon threads that spin count as busy, so this is not an upper \
+             bound for 2 threads).\n\n\
+             {t}\n\
+             On-CPU basis (env steps per CPU-second given to the threads):\n\n{tc}\n{n}"
         );
         write_doc(&body)?;
     }
