@@ -46,7 +46,7 @@ fn step_does_not_allocate() {
         ON.store(false, Ordering::SeqCst);
         assert_eq!(COUNT.load(Ordering::SeqCst), 0, "{id}: step allocated");
     }
-    // The counter works: a reset of a fresh episode buffer would be seen.
+    // The counter works: an allocation while counting is seen.
     ON.store(true, Ordering::SeqCst);
     let v = std::hint::black_box(vec![0u8; 64]);
     ON.store(false, Ordering::SeqCst);
