@@ -27,12 +27,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let factory = zoac::envs::make(&id)?;
     let probe = factory.make()?;
     let policy = Linear::new(probe.obs_dim(), probe.act_dim(), &LinearConfig::default())?;
-    let config = TrainConfig { seed, algorithm: Algorithm::Zoac(paper_linear(&id)), eval_every: 10, ..TrainConfig::default() };
+    let config =
+        TrainConfig { seed, algorithm: Algorithm::Zoac(paper_linear(&id)), eval_every: 10, ..TrainConfig::default() };
     let mut trainer = Trainer::new(config, factory, policy)?;
     let mut print = |r: &IterReport| {
         if let Some(e) = r.eval_return {
             let sps = r.env_steps as f64 / r.wall_time_s;
-            println!("{:5} {:8} steps  eval {e:9.2}  train {:9.2}  {sps:7.0} steps/s", r.iteration, r.env_steps, r.train_return.unwrap_or(f64::NAN));
+            println!(
+                "{:5} {:8} steps  eval {e:9.2}  train {:9.2}  {sps:7.0} steps/s",
+                r.iteration,
+                r.env_steps,
+                r.train_return.unwrap_or(f64::NAN)
+            );
         }
         Ok(Control::Continue)
     };
