@@ -196,7 +196,14 @@ fn run(cli: Cli) -> Result<()> {
         Command::Train(a) => {
             let stop = Arc::new(AtomicBool::new(false));
             let flag = Arc::clone(&stop);
-            if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
+            // First Ctrl-C: finish the iteration, checkpoint, exit cleanly. Second: exit now
+            // (the last checkpoint written stays intact).
+            if let Err(e) = ctrlc::set_handler(move || {
+                if flag.swap(true, Ordering::SeqCst) {
+                    std::process::exit(130);
+                }
+                eprintln!("stopping after this iteration (Ctrl-C again to exit at once)");
+            }) {
                 eprintln!("warning: cannot catch Ctrl-C ({e}); an interrupt will not checkpoint");
             }
             let req = train::TrainRequest {

@@ -198,6 +198,28 @@ fn eval_curve(dir: &Path) -> Result<Vec<(f64, f64)>> {
     Ok(pts)
 }
 
+/// `1.5M`, `250k`, `800`.
+fn steps_label(x: f64) -> String {
+    let a = x.abs();
+    if a >= 1e6 {
+        format!("{}M", trim(x / 1e6))
+    } else if a >= 1e3 {
+        format!("{}k", trim(x / 1e3))
+    } else {
+        trim(x)
+    }
+}
+
+fn trim(v: f64) -> String {
+    let s = format!("{v:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
+}
+
 const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
@@ -250,6 +272,7 @@ fn draw_curves<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc("env steps")
         .y_desc("evaluation return")
+        .x_label_formatter(&|x| steps_label(*x))
         .label_style((FONT, 14))
         .draw()
         .map_err(e)?;
@@ -516,6 +539,9 @@ mod tests {
         assert!((h - 4.303 / 3f64.sqrt()).abs() < 1e-9);
         assert_eq!(mean_ci95(&[5.0]), (5.0, 0.0));
         let c = [(0.0, 0.0), (10.0, 10.0), (20.0, 0.0)];
+        assert_eq!(steps_label(1_500_000.0), "1.5M");
+        assert_eq!(steps_label(250_000.0), "250k");
+        assert_eq!(steps_label(0.0), "0");
         assert_eq!(interp(&c, 5.0), 5.0);
         assert_eq!(interp(&c, 15.0), 5.0);
         assert_eq!(interp(&c, -1.0), 0.0);
