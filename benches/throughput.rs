@@ -207,8 +207,11 @@ fn raw_replay<T: Task>(
                 return (0.0, 0.0);
             };
             let mut rng = ZRng::seed_from_u64((rep * 1000 + i) as u64);
-            let (mut busy, mut busy_cpu) = (0.0, 0.0);
+            let mut busy = 0.0;
             let mut done = 0usize;
+            // On-CPU time over the whole run, resets included (≈ 1 % of it): the kernel
+            // updates it only at ticks, too coarse for single episodes.
+            let cpu_start = thread_cpu();
             while done < RAW_STEPS {
                 let Some(e) = episodes.get(rng.random_range(0..episodes.len())) else {
                     break;
@@ -217,7 +220,6 @@ fn raw_replay<T: Task>(
                 data.qpos_mut().copy_from_slice(&e.qpos);
                 data.qvel_mut().copy_from_slice(&e.qvel);
                 data.forward();
-                let c = thread_cpu();
                 let t = Instant::now();
                 for a in e.actions.chunks_exact(nu).take(RAW_STEPS - done) {
                     data.ctrl_mut().copy_from_slice(a);
@@ -227,9 +229,8 @@ fn raw_replay<T: Task>(
                     done += 1;
                 }
                 busy += t.elapsed().as_secs_f64();
-                busy_cpu += thread_cpu() - c;
             }
-            (done as f64 / busy, done as f64 / busy_cpu)
+            (done as f64 / busy, done as f64 / (thread_cpu() - cpu_start))
         })
     };
     run(1 << 40); // warm-up
@@ -306,8 +307,11 @@ fn raw_physics<T: Task>(
                 return (0.0, 0.0);
             };
             let mut rng = ZRng::seed_from_u64((rep * 1000 + i) as u64);
-            let (mut busy, mut busy_cpu) = (0.0, 0.0);
+            let mut busy = 0.0;
             let mut done = 0usize;
+            // On-CPU time over the whole run, resets included (≈ 1 % of it): the kernel
+            // updates it only at ticks, too coarse for single episodes.
+            let cpu_start = thread_cpu();
             while done < RAW_STEPS {
                 // Reset (untimed): qpos0 plus a little noise, as the tasks do.
                 data.reset();
@@ -315,7 +319,6 @@ fn raw_physics<T: Task>(
                     *q += rng.random_range(-5e-3..5e-3);
                 }
                 data.forward();
-                let c = thread_cpu();
                 let t = Instant::now();
                 let mut k = 0usize;
                 while k < 1000 && done < RAW_STEPS {
@@ -332,9 +335,8 @@ fn raw_physics<T: Task>(
                     }
                 }
                 busy += t.elapsed().as_secs_f64();
-                busy_cpu += thread_cpu() - c;
             }
-            (done as f64 / busy, done as f64 / busy_cpu)
+            (done as f64 / busy, done as f64 / (thread_cpu() - cpu_start))
         })
     };
     run(1 << 40); // warm-up
@@ -616,30 +618,59 @@ impl OthersShare for Option<CpuSample> {
     }
 }
 
-/// (wall, on-CPU) median seconds of the critic's `values` (rows + one bootstrap row per
-/// worker) and `fit` on one iteration's rows, on the calling thread.
-fn critic_time(case: &Case, obs_dim: usize) -> BoxResult<(f64, f64)> {
+/// The critic alone on one thread, one iteration's worth of rows: on-CPU seconds per
+/// iteration, each averaged over a loop of at least 0.3 s (the kernel updates a running
+/// thread's CPU time only at ticks, so short intervals are not measurable one by one).
+#[derive(Clone, Copy, Debug)]
+struct CriticTime {
+    /// `values` (per worker, as the trainer calls it: its rows + one bootstrap row).
+    values_cpu: f64,
+    /// `fit` on all rows.
+    fit_cpu: f64,
+}
+
+fn critic_time(case: &Case, obs_dim: usize) -> BoxResult<CriticTime> {
     let cfg = case.zoac(true).critic;
     let mut critic = MlpCritic::<f32>::new(obs_dim, &cfg, &mut ZRng::seed_from_u64(1))?;
     let rows = case.rows();
+    let per_worker = rows / case.workers + 1;
     let mut r = ZRng::seed_from_u64(2);
-    let obs: Vec<f64> = (0..(rows + case.workers) * obs_dim)
+    let obs: Vec<f64> = (0..(rows + 1) * obs_dim)
         .map(|_| r.random_range(-2.0..2.0))
         .collect();
     let targets: Vec<f64> = (0..rows).map(|_| r.random_range(-5.0..50.0)).collect();
-    let mut values = vec![0.0; rows + case.workers];
-    let (mut wall, mut cpu) = (Vec::new(), Vec::new());
-    for rep in 0..10 {
-        let c = thread_cpu();
-        let t = Instant::now();
-        critic.values(&obs, &mut values)?;
-        critic.fit(&obs[..rows * obs_dim], &targets, &mut r)?;
-        if rep > 0 {
-            wall.push(t.elapsed().as_secs_f64());
-            cpu.push(thread_cpu() - c);
+    let mut values = vec![0.0; per_worker];
+    let mut values_pass = |c: &mut MlpCritic<f32>| -> BoxResult<()> {
+        for w in 0..case.workers {
+            let start = w * (per_worker - 1) * obs_dim;
+            let chunk = obs
+                .get(start..start + per_worker * obs_dim)
+                .ok_or("critic bench data too short")?;
+            c.values(chunk, &mut values)?;
         }
-    }
-    Ok((median(wall), median(cpu)))
+        Ok(())
+    };
+    values_pass(&mut critic)?;
+    critic.fit(&obs[..rows * obs_dim], &targets, &mut r)?;
+    let per_cpu_second = |f: &mut dyn FnMut() -> BoxResult<()>| -> BoxResult<f64> {
+        let c = thread_cpu();
+        let mut n = 0usize;
+        while thread_cpu() - c < 0.3 || n < 3 {
+            f()?;
+            n += 1;
+        }
+        Ok((thread_cpu() - c) / n as f64)
+    };
+    let values_cpu = per_cpu_second(&mut || values_pass(&mut critic))?;
+    let mut critic2 = critic.clone();
+    let fit_cpu = per_cpu_second(&mut || {
+        critic2.fit(&obs[..rows * obs_dim], &targets, &mut r)?;
+        Ok(())
+    })?;
+    Ok(CriticTime {
+        values_cpu,
+        fit_cpu,
+    })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -663,8 +694,8 @@ struct Row {
     /// With and without the critic.
     e2e: E2e,
     no_critic: E2e,
-    /// Critic alone on one thread, one iteration: wall and on-CPU seconds.
-    critic_s: (f64, f64),
+    /// Critic alone on one thread, one iteration.
+    critic_s: CriticTime,
     /// Rows of that critic timing.
     rows: usize,
 }
@@ -758,6 +789,23 @@ where
     Ok(rows)
 }
 
+/// The scheduling priority this process runs with: its nice value and that of its autogroup
+/// (Linux shares the CPU between autogroups first, so only the latter counts against other
+/// sessions' processes).
+fn priority() -> String {
+    let group = std::fs::read_to_string("/proc/self/autogroup")
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|_| "?".into());
+    let nice = std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            s.rsplit_once(')')
+                .and_then(|r| r.1.split_whitespace().nth(16).map(String::from))
+        })
+        .unwrap_or_else(|| "?".into());
+    format!("nice {nice}, autogroup `{group}`")
+}
+
 fn loadavg() -> String {
     std::fs::read_to_string("/proc/loadavg")
         .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
@@ -810,13 +858,13 @@ fn table_cpu(rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| case | thr | raw physics (random ctrl) | limit | end-to-end | e2e / limit | e2e 2t/1t | no-critic | critic alone, 1 thr: ms/iter wall, on-CPU (GFLOP/s on-CPU) |"
+        "| case | thr | raw physics (random ctrl) | limit | end-to-end | e2e / limit | e2e 2t/1t | no-critic | critic alone, 1 thr, ms/iter on-CPU: values + fit (GFLOP/s) |"
     );
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {:.0} ({:.0}) | {:.0} | {:.0} | {:.0} % | {} | {:.0} | {:.1}, {:.1} ({:.0}) |",
+            "| {} | {} | {:.0} ({:.0}) | {:.0} | {:.0} | {:.0} % | {} | {:.0} | {:.1} + {:.1} ({:.0}) |",
             r.case,
             r.threads,
             r.raw_cpu,
@@ -826,9 +874,9 @@ fn table_cpu(rows: &[Row]) -> String {
             100.0 * r.e2e.cpu_rate / r.limit_cpu(),
             ratio(r, rows, |x| x.e2e.cpu_rate),
             r.no_critic.cpu_rate,
-            r.critic_s.0 * 1e3,
-            r.critic_s.1 * 1e3,
-            r.flops * r.rows as f64 / (r.critic_s.1 * 1e9),
+            r.critic_s.values_cpu * 1e3,
+            r.critic_s.fit_cpu * 1e3,
+            r.flops * r.rows as f64 / ((r.critic_s.values_cpu + r.critic_s.fit_cpu) * 1e9),
         );
     }
     s
@@ -1056,8 +1104,9 @@ fn main() -> BoxResult<()> {
     let n = notes(&chosen, &rows);
     println!("\n{t}\nOn-CPU basis (env steps per CPU-second given to the threads):\n\n{tc}\n{n}");
     let load_after = loadavg();
+    let prio = priority();
     println!(
-        "load average before / after: {load_before} / {load_after}; {:.0} s",
+        "load average before / after: {load_before} / {load_after}; {prio}; {:.0} s",
         started.elapsed().as_secs_f64()
     );
     if filter.is_none() {
@@ -1076,8 +1125,12 @@ fn main() -> BoxResult<()> {
             "Command: `cargo bench --bench throughput` (source: `benches/throughput.rs`, which \
              documents each measurement; `-- hopper` etc. runs a subset without writing here). \
              Measured {date} at commit {commit}, on the 2-core development machine shared with \
-             other builds and runs (load average before / after: {load_before} / \
-             {load_after}).\n\n\
+             other builds and training runs (load average before / after: {load_before} / \
+             {load_after}). Run with {prio}: on this machine every session is its own \
+             autogroup and the CPU is shared between autogroups first, so without raising the \
+             bench's autogroup (`echo -20 > /proc/self/autogroup` in its shell, as root; `0` \
+             to undo) it got about a third of the CPU and its wall-clock figures were half \
+             of these.\n\n\
              - raw physics: `mj_step` × frame_skip alone (mujoco-rs `MjData::step`), one `MjData` \
              per thread on the task's model, all threads at once, steps/s summed over threads. \
              The ctrl sequences are the training's own: an untimed run of the same training \
@@ -1104,8 +1157,11 @@ fn main() -> BoxResult<()> {
              understate this code, and the 2-thread ones most.\n\
              - on-CPU basis: the same rates per second of CPU the threads actually got \
              (`/proc/*/schedstat`): raw per thread, end-to-end as steps × threads / CPU time of \
-             the process (idle rayon threads that spin count as busy, so this is not an upper \
-             bound for 2 threads).\n\n\
+             the process. Idle rayon threads sleep and are not counted, so for 2 threads this is \
+             the rate with no waiting at all (the work, not the schedule); the wall-clock \
+             2-thread figures include the waiting. Raw on-CPU includes the untimed resets \
+             (≈ 1 %). Critic alone: `values` per worker (its rows + 1) and `fit` on n·N·H rows, \
+             one thread, each averaged over ≥ 0.3 s of CPU.\n\n\
              {t}\n\
              On-CPU basis (env steps per CPU-second given to the threads):\n\n{tc}\n{n}"
         );
