@@ -34,7 +34,9 @@ fn main() {
         )),
     }
     if !Path::new(&dir).join("libmujoco.so").exists() {
-        fail(&format!("{dir} holds no libmujoco.so (mujoco-rs links -lmujoco)"));
+        fail(&format!(
+            "{dir} holds no libmujoco.so (mujoco-rs links -lmujoco)"
+        ));
     }
     println!("cargo::rustc-link-arg=-Wl,-rpath,{dir}");
     if let Ok(assets) = env::var("ZOAC_MUJOCO_ASSETS") {
