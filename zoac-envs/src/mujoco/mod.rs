@@ -8,6 +8,11 @@
 //! [`ZRng`](zoac_core::seed::ZRng), seeded by `reset(Some(seed))`, so seeded resets are
 //! reproducible but do not reproduce numpy's streams.
 //!
+//! Actions arrive as `f64` and go to `ctrl` unchanged (no clipping: MuJoCo clamps to
+//! `ctrlrange` itself). Control costs follow numpy 2: an action whose entries are all exactly
+//! `float32` values (what a Gymnasium agent passes) is costed in `float32` arithmetic, any other
+//! action in `float64`, as Gymnasium does for a `float64` action.
+//!
 //! One compiled model per task is shared by every instance ([`MujocoFactory`] holds an
 //! `Arc<MjModel>`); each instance ([`MujocoEnv`]) owns one `MjData`.
 //!
