@@ -333,7 +333,7 @@ impl ZoacConfig {
                 "must be finite and >= 0",
             ));
         }
-        if self.antithetic && self.segments % 2 != 0 {
+        if self.antithetic && !self.segments.is_multiple_of(2) {
             return Err(Error::invalid(
                 "segments",
                 self.segments,

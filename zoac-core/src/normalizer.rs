@@ -161,7 +161,7 @@ impl ObsNormalizer {
                 "must be finite and > 0",
             ));
         }
-        if !(self.clip > 0.0) {
+        if self.clip.is_nan() || self.clip <= 0.0 {
             return Err(Error::invalid("normalizer.clip", self.clip, "must be > 0"));
         }
         Ok(())

@@ -652,19 +652,20 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         );
         self.env_steps += iter_steps;
         self.iteration += 1;
-        let eval_return =
-            if self.config.eval_every > 0 && self.iteration % self.config.eval_every as u64 == 0 {
-                let rets = self.evaluate()?;
-                let mean = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
-                if self.best_eval.is_none_or(|b| mean > b) {
-                    self.best_eval = Some(mean);
-                    self.best_theta = Some(self.theta.clone());
-                    self.best_normalizer = Some(self.normalizer.clone());
-                }
-                Some(mean)
-            } else {
-                None
-            };
+        let eval_return = if self.config.eval_every > 0
+            && self.iteration.is_multiple_of(self.config.eval_every as u64)
+        {
+            let rets = self.evaluate()?;
+            let mean = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
+            if self.best_eval.is_none_or(|b| mean > b) {
+                self.best_eval = Some(mean);
+                self.best_theta = Some(self.theta.clone());
+                self.best_normalizer = Some(self.normalizer.clone());
+            }
+            Some(mean)
+        } else {
+            None
+        };
         Ok(IterReport {
             iteration: self.iteration,
             env_steps: self.env_steps,
@@ -994,7 +995,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             }
             if let Some(p) = &limits.checkpoint_path
                 && limits.checkpoint_every > 0
-                && self.iteration % limits.checkpoint_every == 0
+                && self.iteration.is_multiple_of(limits.checkpoint_every)
             {
                 self.checkpoint()?.save(p)?;
             }

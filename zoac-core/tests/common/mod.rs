@@ -57,8 +57,8 @@ impl Env for Reach {
     fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Result<Step> {
         check_len("action", 2, action.len())?;
         zoac_core::error::check_finite("action", action)?;
-        for i in 0..2 {
-            self.x[i] += 0.2 * action[i].clamp(-1.0, 1.0);
+        for (x, a) in self.x.iter_mut().zip(action) {
+            *x += 0.2 * a.clamp(-1.0, 1.0);
         }
         self.t += 1;
         let d2 = (self.x[0] - 1.0).powi(2) + (self.x[1] + 0.5).powi(2);
@@ -145,11 +145,8 @@ impl Policy for Lin {
     fn act(&mut self, obs: &[f64], action: &mut [f64]) -> Result<()> {
         check_len("obs", 3, obs.len())?;
         check_len("action", 2, action.len())?;
-        for i in 0..2 {
-            action[i] = (0..3)
-                .map(|j| self.w[3 * i + j] * obs[j])
-                .sum::<f64>()
-                .tanh();
+        for (a, row) in action.iter_mut().zip(self.w.chunks(3)) {
+            *a = row.iter().zip(obs).map(|(w, o)| w * o).sum::<f64>().tanh();
         }
         Ok(())
     }
