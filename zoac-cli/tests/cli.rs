@@ -225,8 +225,8 @@ fn same_seed_same_metrics_and_threads_do_not_matter() {
 #[test]
 fn kill_9_then_resume_ends_with_the_same_parameters() {
     let d = scratch("resume");
-    // 40 iterations; a checkpoint after each.
-    let cfg = quick_config(&d, 51_200, "");
+    // 100 iterations; a checkpoint after each.
+    let cfg = quick_config(&d, 128_000, "");
     let full = d.join("full");
     train(&cfg, &full, &[]);
 
@@ -258,7 +258,7 @@ fn kill_9_then_resume_ends_with_the_same_parameters() {
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let at = json(&ckpt)["iteration"].as_u64().unwrap();
-    assert!(at < 40, "the run finished before it was killed");
+    assert!(at < 100, "the run finished before it was killed");
     assert!(!killed.join("summary.json").exists());
 
     run_ok(
