@@ -19,6 +19,7 @@ examples=(
   "policy_shapes|Hopper-v5 8000 0|^mlp +5123 +-?[0-9]"
   "quantized|4 20000 0|^4-bit MLP, [0-9]+ weights .* distinct values in use"
   "custom_task|20000 0|^Thermostat: evaluation return -?[0-9]"
+  "mujoco_xml|20000 0|^long rail: stopped .* evaluation return [0-9]"
   "variance|100 10000|^ZOAC \\(Eq\\. 10\\) +[0-9]"
 )
 
