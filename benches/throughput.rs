@@ -35,6 +35,7 @@
 use nalgebra::{DMatrixView, DMatrixViewMut};
 use rand::{RngExt, SeedableRng};
 use rayon::ThreadPool;
+use rayon::prelude::*;
 use std::error::Error;
 use std::fmt::Write as _;
 use std::hint::black_box;
@@ -42,8 +43,8 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 use zoac::core::seed::ZRng;
 use zoac::core::{
-    Algorithm, BoxSpace, Critic, Env, EnvFactory, MlpCritic, MlpCriticConfig, Policy, Step,
-    TrainConfig, Trainer, ZoacConfig,
+    Algorithm, BoxSpace, Critic, Env, EnvFactory, MlpCritic, MlpCriticConfig, Parameterized,
+    Policy, Step, TrainConfig, Trainer, ZoacConfig,
 };
 use zoac::envs::mujoco::{
     Data, HalfCheetah, HalfCheetahConfig, Hopper, HopperConfig, MujocoEnv, MujocoFactory, Task,
@@ -951,6 +952,159 @@ fn write_doc(body: &str) -> BoxResult<()> {
     Ok(())
 }
 
+/// One worker of the schedule experiment: a task instance and a linear policy.
+struct SchedWorker<T: Task> {
+    env: MujocoEnv<T>,
+    policy: Linear,
+    obs: Vec<f64>,
+    action: Vec<f64>,
+}
+
+impl<T: Task> SchedWorker<T> {
+    fn rollout(&mut self, steps: usize) -> BoxResult<()> {
+        for _ in 0..steps {
+            self.policy.act(&self.obs, &mut self.action)?;
+            if self.env.step(&self.action, &mut self.obs)?.done() {
+                self.env.reset(None, &mut self.obs)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `ZOAC_THROUGHPUT_SCHEDULE=1`: how one iteration's work (n workers × N·H env steps with a
+/// linear policy, the critic `fit` on n·N·H rows, then the `values` pass) runs on 1 and 2
+/// threads when scheduled (a) one after the other, (b) fit and rollouts side by side with
+/// `rayon::join`, (c) the fit on its own OS thread while the rollouts use the whole pool.
+/// Prints ms per iteration (median of 3 blocks of 10).
+fn schedule_experiment<T: Task>(case: &Case, factory: &MujocoFactory<T>) -> BoxResult<()>
+where
+    MujocoFactory<T>: EnvFactory<Env = MujocoEnv<T>>,
+{
+    let per_worker = case.rollout_len * case.segments;
+    let mut rng = ZRng::seed_from_u64(11);
+    let mut workers = Vec::new();
+    for i in 0..case.workers {
+        let mut env = factory.make_env()?;
+        let (od, ad) = (env.obs_dim(), env.act_dim());
+        let mut policy = Linear::new(od, ad, &LinearConfig::default())?;
+        let theta: Vec<f64> = (0..od * ad)
+            .map(|_| rng.random_range(-0.05..0.05))
+            .collect();
+        policy.set_params(&theta)?;
+        let mut obs = vec![0.0; od];
+        env.reset(Some(i as u64), &mut obs)?;
+        workers.push(SchedWorker {
+            env,
+            policy,
+            obs,
+            action: vec![0.0; ad],
+        });
+    }
+    let od = workers.first().map_or(1, |w| w.obs.len());
+    let rows = case.rows();
+    let obs: Vec<f64> = (0..rows * od)
+        .map(|_| rng.random_range(-2.0..2.0))
+        .collect();
+    let targets: Vec<f64> = (0..rows).map(|_| rng.random_range(-5.0..50.0)).collect();
+    let mut critic = MlpCritic::<f32>::new(od, &case.zoac(true).critic, &mut rng)?;
+    let mut values = vec![0.0; rows];
+    // Stand-ins for a 2-way data-parallel critic: each half fits half the rows with half-size
+    // minibatches (the same products, split by columns; the gradient reduction, ~70 k adds
+    // per step, is not modelled).
+    let half = rows / 2;
+    let mut halves = [critic.clone(), critic.clone()];
+    let (obs_a, obs_b) = obs.split_at(half * od);
+    let (tg_a, tg_b) = targets.split_at(half);
+    let (mut val_a, mut val_b) = (vec![0.0; half], vec![0.0; rows - half]);
+    for threads in THREADS {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()?;
+        for mode in ["sequential", "rayon::join", "OS thread", "parallel fit"] {
+            if (mode == "OS thread" || mode == "parallel fit") && threads == 1 {
+                continue; // would use a second core
+            }
+            let mut iteration = |fit_rng: &mut ZRng| -> BoxResult<()> {
+                let rollouts = |ws: &mut Vec<SchedWorker<T>>| -> BoxResult<()> {
+                    pool.install(|| ws.par_iter_mut().try_for_each(|w| w.rollout(per_worker)))
+                };
+                match mode {
+                    "sequential" => {
+                        rollouts(&mut workers)?;
+                        critic.fit(&obs, &targets, fit_rng)?;
+                    }
+                    "rayon::join" => {
+                        let (a, b) = pool.install(|| {
+                            rayon::join(
+                                || critic.fit(&obs, &targets, fit_rng).map(|_| ()),
+                                || {
+                                    workers
+                                        .par_iter_mut()
+                                        .try_for_each(|w| w.rollout(per_worker))
+                                },
+                            )
+                        });
+                        a?;
+                        b?;
+                    }
+                    "parallel fit" => {
+                        rollouts(&mut workers)?;
+                        let [ca, cb] = &mut halves;
+                        let (a, b) = pool.install(|| {
+                            rayon::join(
+                                || -> BoxResult<()> {
+                                    ca.fit(obs_a, tg_a, &mut ZRng::seed_from_u64(1))?;
+                                    ca.values(obs_a, &mut val_a)?;
+                                    Ok(())
+                                },
+                                || -> BoxResult<()> {
+                                    cb.fit(obs_b, tg_b, &mut ZRng::seed_from_u64(2))?;
+                                    cb.values(obs_b, &mut val_b)?;
+                                    Ok(())
+                                },
+                            )
+                        });
+                        a?;
+                        b?;
+                        return Ok(());
+                    }
+                    _ => {
+                        let fit = std::thread::scope(|sc| -> BoxResult<()> {
+                            let h = sc.spawn(|| critic.fit(&obs, &targets, fit_rng).map(|_| ()));
+                            rollouts(&mut workers)?;
+                            h.join().map_err(|_| "fit thread panicked")??;
+                            Ok(())
+                        });
+                        fit?;
+                    }
+                }
+                critic.values(&obs, &mut values)?;
+                Ok(())
+            };
+            let mut fit_rng = ZRng::seed_from_u64(5);
+            for _ in 0..2 {
+                iteration(&mut fit_rng)?;
+            }
+            let mut blocks = Vec::new();
+            for _ in 0..3 {
+                let t = Instant::now();
+                for _ in 0..10 {
+                    iteration(&mut fit_rng)?;
+                }
+                blocks.push(t.elapsed().as_secs_f64() / 10.0);
+            }
+            let ms = median(blocks) * 1e3;
+            println!(
+                "{} {threads} thr {mode:<12} {ms:7.1} ms/iteration  {:7.0} steps/s",
+                case.name,
+                rows as f64 / ms * 1e3
+            );
+        }
+    }
+    Ok(())
+}
+
 /// `ZOAC_THROUGHPUT_PROFILE=ITERS`: only the end-to-end training of the chosen cases, for
 /// `ITERS` iterations on `ZOAC_THROUGHPUT_THREADS` (default 1) threads — a steady workload to
 /// run under `perf record`.
@@ -1075,6 +1229,16 @@ fn main() -> BoxResult<()> {
         .filter(|c| filter.as_deref().is_none_or(|f| c.name.contains(f)))
         .cloned()
         .collect();
+    if std::env::var_os("ZOAC_THROUGHPUT_SCHEDULE").is_some() {
+        for case in &chosen {
+            if case.name.starts_with("hopper") {
+                schedule_experiment(case, &Hopper::factory(HopperConfig::default())?)?;
+            } else {
+                schedule_experiment(case, &HalfCheetah::factory(HalfCheetahConfig::default())?)?;
+            }
+        }
+        return Ok(());
+    }
     if let Some(iters) = std::env::var("ZOAC_THROUGHPUT_PROFILE")
         .ok()
         .and_then(|v| v.parse().ok())
