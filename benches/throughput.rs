@@ -6,9 +6,11 @@
 //! in the same process:
 //!
 //! 1. **raw physics**: one `MjData` per thread on the task's compiled model, `mj_step` ×
-//!    frame_skip per env step with uniform random ctrl in the control range, all threads at once
-//!    (`broadcast`); resets (on the task's termination rule, or every 1000 steps) are not timed;
-//!    steps/s summed over threads;
+//!    frame_skip per env step, all threads at once (`broadcast`), steps/s summed over threads.
+//!    The ctrl sequences are the training's own: an untimed run of the same training (same
+//!    seed, same iterations, tasks wrapped in a recorder) logs every episode's reset state and
+//!    actions, and the threads replay random episodes (resets untimed). For reference also
+//!    uniform random ctrl (resets when Hopper is unhealthy, or every 1000 steps);
 //! 2. **G**: nalgebra's `gemm` in f32 at the critic's shapes and strides (the five products of
 //!    a (256, 256) critic's forward and backward pass at its real minibatch size), one product
 //!    per thread at once (nalgebra's `matrixmultiply` is built without its `threading` feature,
@@ -25,11 +27,18 @@
 //!    ratio.
 //!
 //! Also reported to show where the time goes: the same training without a critic
-//! (`use_critic = false`, rollouts + actor step only) and the critic's `values` + `fit` on one
-//! iteration's worth of rows, alone on one thread.
+//! (`use_critic = false`, rollouts + actor step only), the critic's `values` and `fit` on one
+//! iteration's rows alone on one thread, everything again per on-CPU second
+//! (`/proc/*/schedstat`), and the share of the machine other processes used meanwhile.
 //!
-//! Run without a filter, the table replaces the section "End-to-end throughput" of
+//! Run without a filter, the tables replace the section "End-to-end throughput" of
 //! `docs/performance.md` (created if absent; other sections are kept).
+//!
+//! Two extra modes (environment variables; nothing is written):
+//! * `ZOAC_THROUGHPUT_PROFILE=ITERS` (and `ZOAC_THROUGHPUT_THREADS`, default 1): only the
+//!   end-to-end training, for `perf record`;
+//! * `ZOAC_THROUGHPUT_SCHEDULE=1`: one iteration's work (rollouts, critic fit, values) under
+//!   four schedules on 1 and 2 threads, to see what balances the two threads.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::{DMatrixView, DMatrixViewMut};
