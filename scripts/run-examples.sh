@@ -27,6 +27,7 @@ echo "== cargo build --release --examples"
 cargo build --release --quiet --examples
 
 failed=0
+passed=0
 total_start=$(date +%s)
 for entry in "${examples[@]}"; do
   IFS='|' read -r name args key <<<"$entry"
@@ -39,6 +40,7 @@ for entry in "${examples[@]}"; do
   if cargo run --release --quiet --example "$name" -- $args >"$out" 2>&1; then
     if grep -Eq -- "$key" "$out"; then
       echo "ok   $name ($(( $(date +%s) - start )) s): $(grep -E -m1 -- "$key" "$out")"
+      passed=$((passed + 1))
     else
       echo "FAIL $name: exit 0 but no line matching /$key/; output:"
       sed 's/^/     /' "$out"
@@ -51,5 +53,36 @@ for entry in "${examples[@]}"; do
   fi
   rm -f "$out"
 done
-echo "== examples: $failed failed, $(( $(date +%s) - total_start )) s"
+echo "== examples ran in $(( $(date +%s) - total_start )) s"
+# The guide includes its snippets from these files ({{#include FILE:ANCHOR}} or FILE:FROM:TO):
+# every file must exist and every anchor be there (mdbook itself only warns). Then, when mdbook
+# is installed, the book must build.
+if [ -z "$filter" ]; then
+  echo "== docs/guide includes"
+  while IFS= read -r inc; do
+    spec="${inc#\{\{#include ../../../}"
+    spec="${spec%\}\}}"
+    file="${spec%%:*}"
+    rest=""
+    [[ "$spec" == *:* ]] && rest="${spec#*:}"
+    if [ ! -f "$file" ]; then
+      echo "FAIL docs/guide includes missing file $file"
+      failed=$((failed + 1))
+    elif [[ -n "$rest" && ! "$rest" =~ ^[0-9]+:[0-9]+$ ]] && ! grep -q "ANCHOR: $rest\$" "$file"; then
+      echo "FAIL docs/guide includes missing anchor $rest in $file"
+      failed=$((failed + 1))
+    elif [[ "$rest" =~ ^[0-9]+:([0-9]+)$ ]] && [ "$(wc -l <"$file")" -lt "${BASH_REMATCH[1]}" ]; then
+      echo "FAIL docs/guide includes lines $rest beyond the end of $file"
+      failed=$((failed + 1))
+    fi
+  done < <(grep -ho '{{#include [^}]*}}' docs/guide/src/*.md)
+  if command -v mdbook >/dev/null 2>&1; then
+    echo "== mdbook build docs/guide"
+    if ! mdbook build docs/guide >/dev/null 2>&1; then
+      echo "FAIL mdbook build docs/guide"
+      failed=$((failed + 1))
+    fi
+  fi
+fi
+echo "examples: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]
