@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Fig. 4 of the paper: ZOAC (linear) on HalfCheetah-v5 with rollout length N in {5, 10, 20, 50}
+# (everything else as configs/zoac-halfcheetah-linear.toml, H = 16), beside ARS from Table 1.
+#
+#   scripts/fig4.sh [SEEDS]      (default "0"; runs go to runs/fig4/N<N>-seed<k>)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+SEEDS="${1:-0}"
+scripts/setup-mujoco.sh >/dev/null
+BIN="${ZOAC_BIN:-}"
+if [ -z "$BIN" ]; then cargo build --release --quiet -p zoac-cli; BIN=target/release/zoac; fi
+mkdir -p runs/fig4
+for n in 5 10 20 50; do
+  cfg="runs/fig4/halfcheetah-N$n.toml"
+  sed "s/^rollout_len = .*/rollout_len = $n/" configs/zoac-halfcheetah-linear.toml > "$cfg"
+  for s in $SEEDS; do
+    out="runs/fig4/N$n-seed$s"
+    if [ -f "$out/summary.json" ]; then echo "skip $out (done)"; continue; fi
+    rm -rf "$out"
+    echo "== N=$n seed $s -> $out"
+    "$BIN" train --config "$cfg" --seed "$s" --eval-every 10 --quiet --out "$out"
+  done
+done
