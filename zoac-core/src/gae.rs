@@ -5,6 +5,7 @@
 //! truncation (a time limit bootstraps), and the value of the state the next iteration starts
 //! from on the worker's last step.
 
+// ANCHOR: td_residuals
 /// One-step TD residuals `δ_t = r_t + γ·next_value_t − V_t`.
 #[inline]
 pub fn td_residuals(
@@ -18,7 +19,9 @@ pub fn td_residuals(
         *o = r + gamma * nv - v;
     }
 }
+// ANCHOR_END: td_residuals
 
+// ANCHOR: segment_advantage
 /// Eq. 15: the segment advantage `Â = Σ_{k=0}^{N_j−1} (γλ)^k δ_{jN+k}` over one perturbation's
 /// steps. The sum restarts at every perturbation boundary and runs forward (so with `γλ = 1` it
 /// is exactly the sequential sum of the residuals).
@@ -32,7 +35,9 @@ pub fn segment_advantage(deltas: &[f64], gamma_lambda: f64) -> f64 {
     }
     acc
 }
+// ANCHOR_END: segment_advantage
 
+// ANCHOR: value_targets
 /// Eq. 13: value targets `Ĝ_t = V_t + Σ_k (γλ)^k δ_{t+k}` over whole trajectories.
 ///
 /// The sum stops at the end of the episode (`episode_end[t]`, set on the last step of an episode
@@ -55,6 +60,7 @@ pub fn value_targets(
         out[t] = values[t] + gae;
     }
 }
+// ANCHOR_END: value_targets
 
 /// Centered ranks in `[-0.5, 0.5]` (Salimans et al. 2017): the smallest value gets −0.5, the
 /// largest +0.5; ties are broken by position, so the result is deterministic.

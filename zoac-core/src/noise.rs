@@ -90,6 +90,7 @@ impl NoiseTable {
 const CHUNK: usize = 2048;
 
 impl NoiseTable {
+    // ANCHOR: weighted_sum
     /// `out = scale · Σ_j weight_j · sign_j · table[index_j ..][..d]`, `d = out.len()`: the
     /// zeroth-order gradient of Eq. 16 from (noise index, advantage) pairs.
     ///
@@ -128,6 +129,7 @@ impl NoiseTable {
                 Ok(())
             })
     }
+    // ANCHOR_END: weighted_sum
 }
 
 #[cfg(test)]

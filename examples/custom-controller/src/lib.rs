@@ -43,6 +43,7 @@ impl Default for BangBangConfig {
     }
 }
 
+// ANCHOR: bangbang_struct
 /// Bang-bang control with one linear switching surface per action.
 ///
 /// Parameters: those of the [`Linear`] policy `σ = W s + b` that computes the switching
@@ -58,6 +59,7 @@ pub struct BangBang {
     /// Scratch for `σ(s)`, so `act` does not allocate.
     sigma: Vec<f64>,
 }
+// ANCHOR_END: bangbang_struct
 
 impl BangBang {
     /// A controller for `obs_dim` observations and the actions of `bounds` (finite).
@@ -113,6 +115,7 @@ impl BangBang {
     }
 }
 
+// ANCHOR: bangbang_parameterized
 impl Parameterized for BangBang {
     fn num_params(&self) -> usize {
         self.surfaces.num_params()
@@ -124,7 +127,9 @@ impl Parameterized for BangBang {
         self.surfaces.set_params(params)
     }
 }
+// ANCHOR_END: bangbang_parameterized
 
+// ANCHOR: bangbang_policy
 impl Policy for BangBang {
     fn obs_dim(&self) -> usize {
         self.surfaces.obs_dim()
@@ -155,6 +160,7 @@ impl Policy for BangBang {
         Box::new(self.clone())
     }
 }
+// ANCHOR_END: bangbang_policy
 
 #[cfg(test)]
 mod tests {

@@ -12,6 +12,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let steps: u64 = args.next().map_or(Ok(300_000), |s| s.parse())?;
     let seed: u64 = args.next().map_or(Ok(0), |s| s.parse())?;
 
+    // ANCHOR: custom_main
     // The task factory (one instance per worker) and our own controller, θ = 0.
     let factory = || Ok(MountainCarContinuous::default());
     let probe = MountainCarContinuous::default();
@@ -34,6 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..TrainConfig::default()
     };
     let mut trainer = Trainer::new(config, factory, policy)?;
+    // ANCHOR_END: custom_main
     let mean = |r: Vec<f64>| r.iter().sum::<f64>() / r.len() as f64;
     let before = mean(trainer.evaluate()?);
 

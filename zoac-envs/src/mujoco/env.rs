@@ -28,6 +28,7 @@ const WARNINGS: [&str; 7] = [
     "mjWARN_BADCTRL",
 ];
 
+// ANCHOR: task_trait
 /// What distinguishes one MuJoCo task from another. Implemented by the task types
 /// ([`Hopper`](super::Hopper), …); users rarely implement it.
 pub trait Task: Clone + Debug + Send + Sync + Sized + 'static {
@@ -75,6 +76,7 @@ pub trait Task: Clone + Debug + Send + Sync + Sized + 'static {
     /// and `dt`.
     fn outcome(&self, data: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool);
 }
+// ANCHOR_END: task_trait
 
 /// Reads a size of the model as `usize`.
 pub(crate) fn size(n: i64) -> usize {

@@ -77,6 +77,7 @@ pub struct InvertedPendulum {
 
 task_constructors!(InvertedPendulum, InvertedPendulumConfig);
 
+// ANCHOR: inverted_pendulum_task
 impl Task for InvertedPendulum {
     type Config = InvertedPendulumConfig;
     const ID: &'static str = "InvertedPendulum-v5";
@@ -139,3 +140,4 @@ impl Task for InvertedPendulum {
         (if terminated { 0.0 } else { 1.0 }, terminated)
     }
 }
+// ANCHOR_END: inverted_pendulum_task
