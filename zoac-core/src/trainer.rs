@@ -461,6 +461,18 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// # Errors
     /// A checkpoint that does not fit the task or policy.
     pub fn resume(ckpt: Checkpoint<C>, factory: F, policy: P) -> Result<Self> {
+        let wants_critic = matches!(&ckpt.config.algorithm, Algorithm::Zoac(z) if z.use_critic);
+        if wants_critic != ckpt.critic.is_some() {
+            return Err(Error::CheckpointMismatch(format!(
+                "the config {} a critic but the checkpoint {} one",
+                if wants_critic { "uses" } else { "has no" },
+                if ckpt.critic.is_some() {
+                    "holds"
+                } else {
+                    "does not hold"
+                }
+            )));
+        }
         let critic = ckpt.critic.clone();
         let probe = factory.make()?;
         let mut t = Self::build(ckpt.config.clone(), factory, policy, critic, probe)?;

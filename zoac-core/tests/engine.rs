@@ -97,6 +97,18 @@ fn resumed_run_equals_uninterrupted() {
         first.run(&limits, &mut []).unwrap();
         drop(first);
         let ck: Checkpoint<zoac_core::mlp_critic::MlpCritic> = Checkpoint::load(&path).unwrap();
+        if ck.critic.is_some() {
+            // A checkpoint that lost its critic is refused, not resumed with V ≡ 0.
+            let broken = Checkpoint {
+                critic: None,
+                ..ck.clone()
+            };
+            let e = Trainer::resume(broken, factory(), lin())
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(e.contains("critic"), "{e}");
+        }
         // Running episodes were saved mid-way (episodes run across iteration boundaries).
         assert!(ck.workers.iter().any(|w| !w.needs_reset) || config.algorithm.name() != "zoac");
         let mut resumed = Trainer::resume(ck, factory(), lin()).unwrap();
