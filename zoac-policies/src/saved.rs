@@ -148,22 +148,9 @@ impl SavedPolicy {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
-        let mut tmp_name = path.file_name().unwrap_or_default().to_os_string();
-        tmp_name.push(format!(".tmp{}", std::process::id()));
-        let tmp = path.with_file_name(tmp_name);
-        let io = |p: &Path| {
-            let p = p.display().to_string();
-            move |source| PolicyError::Io { path: p, source }
-        };
-        {
-            use std::io::Write;
-            let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-            f.write_all(json.as_bytes()).map_err(io(&tmp))?;
-            f.sync_all().map_err(io(&tmp))?;
-        }
-        std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            io(path)(e)
+        zoac_core::trainer::write_atomic(path, json.as_bytes()).map_err(|source| PolicyError::Io {
+            path: path.display().to_string(),
+            source,
         })
     }
 
