@@ -54,3 +54,43 @@ pub fn derive_seed(seed: u64, stream: Stream, a: u64, b: u64, c: u64) -> u64 {
 pub fn rng_for(seed: u64, stream: Stream, a: u64, b: u64, c: u64) -> ZRng {
     ZRng::seed_from_u64(derive_seed(seed, stream, a, b, c))
 }
+
+/// The four state words of a [`ZRng`], so a task can put its RNG into an
+/// [`EnvSnapshot`](crate::EnvSnapshot) and continue the same stream after a restore.
+pub fn rng_words(rng: &ZRng) -> Option<[u64; 4]> {
+    let value = serde_json::to_value(rng).ok()?;
+    let words = value.get("s")?.as_array()?;
+    let mut out = [0u64; 4];
+    if words.len() != out.len() {
+        return None;
+    }
+    for (o, w) in out.iter_mut().zip(words) {
+        *o = w.as_u64()?;
+    }
+    Some(out)
+}
+
+/// The [`ZRng`] with the state words of [`rng_words`]; `None` unless there are exactly four
+/// words and not all are zero (no valid state is all zero).
+pub fn rng_from_words(words: &[u64]) -> Option<ZRng> {
+    if words.len() != 4 || words.iter().all(|&w| w == 0) {
+        return None;
+    }
+    serde_json::from_value(serde_json::json!({ "s": words })).ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng;
+
+    #[test]
+    fn rng_words_round_trip_continues_the_stream() {
+        let mut a = rng_for(3, Stream::TrainReset, 1, 2, 3);
+        a.next_u64();
+        let mut b = rng_from_words(&rng_words(&a).unwrap()).unwrap();
+        assert_eq!(a.next_u64(), b.next_u64());
+        assert!(rng_from_words(&[0, 0, 0, 0]).is_none());
+        assert!(rng_from_words(&[1, 2, 3]).is_none());
+    }
+}

@@ -76,8 +76,7 @@ impl Env for Reach {
     }
     fn snapshot(&self) -> Option<EnvSnapshot> {
         let mut ints = vec![self.t as u64];
-        let words: [u64; 4] = unsafe_free_rng_words(&self.rng);
-        ints.extend(words);
+        ints.extend(zoac_core::seed::rng_words(&self.rng)?);
         Some(EnvSnapshot {
             reals: self.x.to_vec(),
             ints,
@@ -88,18 +87,10 @@ impl Env for Reach {
         check_len("snapshot ints", 5, s.ints.len())?;
         self.x = [s.reals[0], s.reals[1]];
         self.t = s.ints[0] as usize;
-        self.rng = serde_json::from_value(
-            serde_json::json!({"s": [s.ints[1], s.ints[2], s.ints[3], s.ints[4]]}),
-        )
-        .map_err(|e| Error::CheckpointMismatch(e.to_string()))?;
+        self.rng = zoac_core::seed::rng_from_words(&s.ints[1..])
+            .ok_or_else(|| Error::CheckpointMismatch("bad RNG words".into()))?;
         Ok(())
     }
-}
-
-fn unsafe_free_rng_words(rng: &ZRng) -> [u64; 4] {
-    let v = serde_json::to_value(rng).unwrap();
-    let s = v["s"].as_array().unwrap();
-    [0, 1, 2, 3].map(|i| s[i].as_u64().unwrap())
 }
 
 impl Reach {

@@ -42,31 +42,13 @@ pub(crate) fn initial_rng() -> ZRng {
     ZRng::seed_from_u64(0)
 }
 
-/// The four state words of the task RNG, for a snapshot.
-pub(crate) fn rng_words(rng: &ZRng) -> Option<[u64; 4]> {
-    let value = serde_json::to_value(rng).ok()?;
-    let words = value.get("s")?.as_array()?;
-    let mut out = [0u64; 4];
-    if words.len() != out.len() {
-        return None;
-    }
-    for (o, w) in out.iter_mut().zip(words) {
-        *o = w.as_u64()?;
-    }
-    Some(out)
-}
+pub(crate) use zoac_core::seed::rng_words;
 
-/// An RNG from the four state words of [`rng_words`].
+/// An RNG from the four state words of [`rng_words`], or an error naming the task.
 pub(crate) fn rng_from_words(task: &'static str, words: &[u64]) -> Result<ZRng, EnvError> {
-    if words.len() != 4 || words.iter().all(|&w| w == 0) {
-        return Err(EnvError::BadSnapshot {
-            task,
-            reason: format!("RNG state must be 4 words, not all zero; got {words:?}"),
-        });
-    }
-    serde_json::from_value(serde_json::json!({ "s": words })).map_err(|e| EnvError::BadSnapshot {
+    zoac_core::seed::rng_from_words(words).ok_or_else(|| EnvError::BadSnapshot {
         task,
-        reason: format!("RNG state: {e}"),
+        reason: format!("RNG state must be 4 words, not all zero; got {words:?}"),
     })
 }
 

@@ -463,16 +463,7 @@ impl<T: Task> MujocoEnv<T> {
     }
 
     fn rng_words(&self) -> Option<[u64; 4]> {
-        let v = serde_json::to_value(&self.rng).ok()?;
-        let s = v.get("s")?.as_array()?;
-        let mut out = [0u64; 4];
-        if s.len() != 4 {
-            return None;
-        }
-        for (o, x) in out.iter_mut().zip(s) {
-            *o = x.as_u64()?;
-        }
-        Some(out)
+        zoac_core::seed::rng_words(&self.rng)
     }
 }
 
@@ -543,8 +534,8 @@ impl<T: Task> Env for MujocoEnv<T> {
             ))
             .into());
         };
-        let rng: ZRng = serde_json::from_value(serde_json::json!({ "s": [w0, w1, w2, w3] }))
-            .map_err(|e| bad(format!("rng words: {e}")))?;
+        let rng: ZRng = zoac_core::seed::rng_from_words(&[w0, w1, w2, w3])
+            .ok_or_else(|| bad(format!("rng words {:?}", [w0, w1, w2, w3])))?;
         let (state, vel) = snapshot.reals.split_at(self.state_size);
         self.set_integration_state(state, vel)?;
         self.steps = usize::try_from(steps).map_err(|_| bad(format!("step count {steps}")))?;
