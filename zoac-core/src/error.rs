@@ -72,6 +72,9 @@ pub enum Error {
     /// A run was asked to resume from a checkpoint whose config differs in a way that matters.
     #[error("checkpoint mismatch: {0}")]
     CheckpointMismatch(String),
+    /// A distributed run failed: an exchange timed out or broke, or the ranks disagree.
+    #[error("distributed run: {0}")]
+    Distributed(String),
 }
 
 /// A boxed error from a plug-in (task or policy) crate.

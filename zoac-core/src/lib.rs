@@ -13,10 +13,13 @@
 
 pub mod config;
 pub mod critic;
+pub mod dist;
 pub mod env;
 pub mod error;
 pub mod gae;
 pub mod mlp_critic;
+#[cfg(feature = "mpi")]
+pub mod mpi;
 pub mod noise;
 pub mod normalizer;
 pub mod optim;
@@ -27,6 +30,7 @@ pub mod trainer;
 
 pub use config::{Algorithm, ArsConfig, EsConfig, ObsNormConfig, Shaping, TrainConfig, ZoacConfig};
 pub use critic::{Critic, FitReport};
+pub use dist::{Comm, SingleProcess};
 pub use env::{BoxSpace, Env, EnvFactory, EnvSnapshot, Step};
 pub use error::{Error, Result};
 pub use mlp_critic::{MlpCritic, MlpCriticConfig};

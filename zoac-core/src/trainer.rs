@@ -20,9 +20,15 @@
 //! Every random stream is a named PRNG seeded from (seed, stream, iteration, worker), and each
 //! worker's work is a fixed item, so results are bit-identical whatever the thread count. The
 //! actor gradient is summed over segments in a fixed order, in parallel over parameter chunks.
+//!
+//! # Several processes
+//! [`Trainer::distribute`] spreads the workers over the ranks of a [`Comm`] (MPI with the `mpi`
+//! feature); every rank replicates the rest and the result stays bit-identical to the one-process
+//! run (see [`crate::dist`]).
 
 use crate::config::{Algorithm, Shaping, TrainConfig};
 use crate::critic::Critic;
+use crate::dist::{Comm, Dec, Enc, SingleProcess, block, fingerprint, parts};
 use crate::env::{Env, EnvFactory};
 use crate::error::{Error, Result, check_finite, check_len};
 use crate::gae::{centered_ranks, segment_advantage, td_residuals, value_targets, z_normalize};
@@ -36,6 +42,7 @@ use crate::seed::{Stream, ZRng, derive_seed, rng_for};
 use rayon::prelude::*;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use std::ops::Range;
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -63,6 +70,9 @@ pub struct IterReport {
     pub wall_time_s: f64,
     /// Wall time of this iteration, seconds.
     pub iter_time_s: f64,
+    /// Bytes this rank sent plus received in this iteration's exchanges (0 in one process).
+    #[serde(default)]
+    pub comm_bytes: u64,
 }
 
 /// What an observer asks the loop to do next.
@@ -322,6 +332,24 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     /// `fit_obs` / `fit_targets` hold data of iteration `pending_fit` that the critic has not
     /// been fitted to yet (the fit overlaps the next iteration's rollouts).
     pending_fit: Option<u64>,
+    /// The ranks of this run, and this rank's workers (ids `local`).
+    comm: Arc<dyn Comm>,
+    local: Range<usize>,
+    /// Per worker (all ranks'), this iteration's statistics.
+    summaries: Vec<WorkerSummary>,
+    xbuf: Vec<u8>,
+    xout: Vec<u8>,
+    xlens: Vec<usize>,
+    comm_bytes: u64,
+}
+
+/// What the engine keeps of one worker's iteration besides its segments.
+#[derive(Clone, Debug)]
+struct WorkerSummary {
+    stat: RunningStat,
+    steps: u64,
+    completed: u64,
+    ret_sum: f64,
 }
 
 impl<F: EnvFactory, P: Policy + Clone> Trainer<F, P, MlpCritic> {
@@ -423,7 +451,21 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             workers.push(Worker::new(id, env, policy.clone()));
         }
         let normalizer = ObsNormalizer::identity(od, config.obs_norm.enabled, config.obs_norm.clip);
+        let n = workers.len();
+        let summary = WorkerSummary {
+            stat: RunningStat::new(od),
+            steps: 0,
+            completed: 0,
+            ret_sum: 0.0,
+        };
         Ok(Trainer {
+            comm: Arc::new(SingleProcess),
+            local: 0..n,
+            summaries: vec![summary; n],
+            xbuf: Vec::new(),
+            xout: Vec::new(),
+            xlens: Vec::new(),
+            comm_bytes: 0,
             obs_stat: RunningStat::new(od),
             normalizer,
             theta,
@@ -544,7 +586,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             critic: self.critic.clone(),
             obs_stat: self.obs_stat.clone(),
             normalizer: self.normalizer.clone(),
-            workers: self.workers.iter().map(|w| w.state()).collect(),
+            workers: self.gather_worker_states()?,
             best_eval: self.best_eval,
             best_theta: self.best_theta.clone(),
             best_normalizer: self.best_normalizer.clone(),
@@ -605,7 +647,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// # Errors
     /// Task or policy failures.
     pub fn evaluate(&mut self) -> Result<Vec<f64>> {
-        let k = self.config.eval_episodes;
+        let all = self.config.eval_episodes;
+        let mine = block(all, self.comm.size(), self.comm.rank());
+        let k = mine.len();
         while self.eval_slots.len() < k {
             let env = self.factory.make()?;
             self.eval_slots.push(EvalSlot {
@@ -622,9 +666,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         self.eval_slots[..k]
             .par_iter_mut()
             .enumerate()
-            .map(|(i, slot)| {
+            .map(|(j, slot)| {
                 slot.policy.set_params(theta)?;
-                let s = derive_seed(seed, Stream::EvalReset, i as u64, 0, 0);
+                let s = derive_seed(seed, Stream::EvalReset, (mine.start + j) as u64, 0, 0);
                 run_episode(
                     &mut slot.env,
                     &mut slot.policy,
@@ -635,7 +679,201 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 )
                 .map(|r| r.0)
             })
-            .collect()
+            .collect::<Result<Vec<f64>>>()
+            .and_then(|rets| self.gather_returns(rets, all))
+    }
+
+    /// Spreads this trainer's workers over the ranks of `comm` (call it on every rank, right
+    /// after [`Trainer::new`] or [`Trainer::resume`], with the same arguments everywhere).
+    /// Worker `w` runs on the rank whose [`block`] of the `n` workers holds it; everything else
+    /// is replicated, so the run's result is that of the one-process run, bit for bit.
+    ///
+    /// Collective: every rank must make the same calls in the same order ([`Trainer::iterate`],
+    /// [`Trainer::evaluate`], [`Trainer::checkpoint`], [`Trainer::run`]). Only rank 0 writes
+    /// checkpoints in [`Trainer::run`].
+    ///
+    /// # Errors
+    /// Fewer workers than ranks, ranks that were started with different configurations or
+    /// states, or a failed exchange.
+    pub fn distribute(mut self, comm: Arc<dyn Comm>) -> Result<Self> {
+        let (k, r, n) = (comm.size(), comm.rank(), self.config.algorithm.workers());
+        if k == 0 || r >= k {
+            return Err(Error::Distributed(format!("rank {r} of {k} ranks")));
+        }
+        if n < k {
+            return Err(Error::Distributed(format!(
+                "{n} workers cannot be spread over {k} ranks: give every rank at least one worker"
+            )));
+        }
+        self.flush()?;
+        let config = serde_json::to_vec(&self.config)
+            .map_err(|e| Error::Distributed(format!("cannot encode the config: {e}")))?;
+        let fp = fingerprint(
+            config
+                .into_iter()
+                .chain(self.iteration.to_le_bytes())
+                .chain(self.theta.iter().flat_map(|x| x.to_bits().to_le_bytes())),
+        );
+        let mut out = Vec::new();
+        let mut lens = Vec::new();
+        comm.all_gather("start", &fp.to_le_bytes(), &mut out, &mut lens)?;
+        for (q, part) in parts(&out, &lens)?.into_iter().enumerate() {
+            if part != fp.to_le_bytes() {
+                return Err(Error::Distributed(format!(
+                    "rank {q} started from a different config, checkpoint or θ than rank {r}"
+                )));
+            }
+        }
+        self.local = block(n, k, r);
+        let local = self.local.clone();
+        self.workers.retain(|w| local.contains(&w.id));
+        self.eval_slots.clear();
+        self.comm = comm;
+        Ok(self)
+    }
+
+    /// This process's rank and the number of ranks (`(0, 1)` unless distributed).
+    pub fn rank(&self) -> (usize, usize) {
+        (self.comm.rank(), self.comm.size())
+    }
+
+    /// All-gathers this rank's part of an exchange; returns the parts.
+    fn exchange(&mut self, what: &'static str) -> Result<()> {
+        self.comm
+            .all_gather(what, &self.xbuf, &mut self.xout, &mut self.xlens)?;
+        self.comm_bytes += (self.xbuf.len() + self.xout.len()) as u64;
+        Ok(())
+    }
+
+    fn gather_returns(&mut self, local: Vec<f64>, all: usize) -> Result<Vec<f64>> {
+        if self.comm.size() == 1 {
+            return Ok(local);
+        }
+        Enc::new(&mut self.xbuf).f64s(&local);
+        self.exchange("evaluation")?;
+        let mut rets = Vec::with_capacity(all);
+        for (q, part) in parts(&self.xout, &self.xlens)?.into_iter().enumerate() {
+            let mut d = Dec::new(part, "evaluation", q);
+            d.f64s_into(&mut rets)?;
+            d.finish()?;
+        }
+        check_len("evaluation returns", all, rets.len())?;
+        Ok(rets)
+    }
+
+    fn gather_worker_states(&mut self) -> Result<Vec<WorkerState>> {
+        let local: Vec<WorkerState> = self.workers.iter().map(|w| w.state()).collect();
+        if self.comm.size() == 1 {
+            return Ok(local);
+        }
+        self.xbuf = serde_json::to_vec(&local)
+            .map_err(|e| Error::Distributed(format!("cannot encode worker states: {e}")))?;
+        self.exchange("checkpoint")?;
+        let mut all = Vec::with_capacity(self.summaries.len());
+        for (q, part) in parts(&self.xout, &self.xlens)?.into_iter().enumerate() {
+            let states: Vec<WorkerState> = serde_json::from_slice(part).map_err(|e| {
+                Error::Distributed(format!("malformed worker states from rank {q}: {e}"))
+            })?;
+            check_len(
+                "worker states of a rank",
+                block(self.summaries.len(), self.comm.size(), q).len(),
+                states.len(),
+            )?;
+            all.extend(states);
+        }
+        Ok(all)
+    }
+
+    /// Records this rank's workers' statistics and, when distributed, exchanges every rank's
+    /// segments, statistics and critic data, so that the rest of the iteration sees all
+    /// workers' results in worker order, as one process would.
+    fn gather(&mut self, critic_loss: Option<f64>) -> Result<()> {
+        for w in &mut self.workers {
+            let s = &mut self.summaries[w.id];
+            s.stat.count = w.stat.count;
+            s.stat.mean.copy_from_slice(&w.stat.mean);
+            s.stat.m2.copy_from_slice(&w.stat.m2);
+            w.stat.clear();
+            s.steps = w.steps() as u64;
+            s.completed = w.completed.len() as u64;
+            s.ret_sum = w.completed.iter().sum::<f64>();
+        }
+        let (k, me) = (self.comm.size(), self.comm.rank());
+        if k == 1 {
+            return Ok(());
+        }
+        // The replicas' fingerprint: θ, the statistics behind the normalizer, the critic loss.
+        let fp = fingerprint(
+            self.theta
+                .iter()
+                .chain(&self.obs_stat.mean)
+                .chain(&self.obs_stat.m2)
+                .chain(critic_loss.as_ref())
+                .flat_map(|x| x.to_bits().to_le_bytes()),
+        );
+        let mut xbuf = std::mem::take(&mut self.xbuf);
+        let mut e = Enc::new(&mut xbuf);
+        e.u64(self.iteration);
+        e.u64(fp);
+        for s in &self.summaries[self.local.clone()] {
+            e.u64(s.steps);
+            e.u64(s.completed);
+            e.f64(s.ret_sum);
+            e.u64(s.stat.count);
+            e.f64s(&s.stat.mean);
+            e.f64s(&s.stat.m2);
+        }
+        e.usizes(&self.seg_index);
+        e.f64s(&self.seg_sign);
+        e.f64s(&self.seg_weight);
+        e.f64s(&self.fit_obs);
+        e.f64s(&self.fit_targets);
+        self.xbuf = xbuf;
+        self.exchange("rollouts")?;
+        let (out, lens) = (
+            std::mem::take(&mut self.xout),
+            std::mem::take(&mut self.xlens),
+        );
+        self.seg_index.clear();
+        self.seg_sign.clear();
+        self.seg_weight.clear();
+        self.fit_obs.clear();
+        self.fit_targets.clear();
+        let n = self.summaries.len();
+        for (q, part) in parts(&out, &lens)?.into_iter().enumerate() {
+            let mut d = Dec::new(part, "rollouts", q);
+            let it = d.u64()?;
+            if it != self.iteration {
+                return Err(Error::Distributed(format!(
+                    "rank {q} sent iteration {it} while rank {me} is at {}",
+                    self.iteration
+                )));
+            }
+            if d.u64()? != fp {
+                return Err(Error::Distributed(format!(
+                    "rank {q} disagrees with rank {me} at iteration {it}: their θ, observation \
+                     statistics or critic differ (ranks must run the same binary on CPUs that \
+                     compute alike)"
+                )));
+            }
+            for s in &mut self.summaries[block(n, k, q)] {
+                s.steps = d.u64()?;
+                s.completed = d.u64()?;
+                s.ret_sum = d.f64()?;
+                s.stat.count = d.u64()?;
+                d.f64s_exact(&mut s.stat.mean)?;
+                d.f64s_exact(&mut s.stat.m2)?;
+            }
+            d.usizes_into(&mut self.seg_index)?;
+            d.f64s_into(&mut self.seg_sign)?;
+            d.f64s_into(&mut self.seg_weight)?;
+            d.f64s_into(&mut self.fit_obs)?;
+            d.f64s_into(&mut self.fit_targets)?;
+            d.finish()?;
+        }
+        self.xout = out;
+        self.xlens = lens;
+        Ok(())
     }
 
     /// One iteration of the configured algorithm (see the module docs for the data flow).
@@ -644,6 +882,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// Task, policy or critic failures, and non-finite numbers anywhere.
     pub fn iterate(&mut self) -> Result<IterReport> {
         let t0 = Instant::now();
+        self.comm_bytes = 0;
         let (grad_norm, critic_loss) = match self.config.algorithm.clone() {
             Algorithm::Zoac(z) => self.iterate_zoac(&z)?,
             Algorithm::Es(e) => (self.iterate_es(&e)?, None),
@@ -654,12 +893,11 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let mut iter_steps = 0u64;
         let mut completed = 0usize;
         let mut ret_sum = 0.0;
-        for w in &mut self.workers {
-            self.obs_stat.merge(&w.stat)?;
-            w.stat.clear();
-            iter_steps += w.steps() as u64;
-            completed += w.completed.len();
-            ret_sum += w.completed.iter().sum::<f64>();
+        for s in &self.summaries {
+            self.obs_stat.merge(&s.stat)?;
+            iter_steps += s.steps;
+            completed += s.completed as usize;
+            ret_sum += s.ret_sum;
         }
         self.normalizer = ObsNormalizer::from_stat(
             &self.obs_stat,
@@ -692,6 +930,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             grad_norm,
             wall_time_s: self.wall_time_s(),
             iter_time_s: t0.elapsed().as_secs_f64(),
+            comm_bytes: self.comm_bytes,
         })
     }
 
@@ -815,6 +1054,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 self.fit_targets.extend_from_slice(&w.targets);
             }
         }
+        self.gather(critic_loss)?;
         check_finite("segment advantage", &self.seg_weight)?;
 
         // 4. Critic fit (first order) on this data: it runs during the next iteration's
@@ -904,7 +1144,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             action_noise: 0.0,
             store_obs: false,
         };
-        let n = self.workers.len();
+        let n = self.config.algorithm.workers();
         let res = Self::rollouts(&mut self.workers, &ctx, &|w| {
             2 * Self::directions_of(directions, n, w)
         });
@@ -922,7 +1162,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                     .push(segment_advantage(&w.rewards[s.start..s.end], 1.0));
             }
         }
-        Ok(())
+        self.gather(None)
     }
 
     fn iterate_es(&mut self, e: &crate::config::EsConfig) -> Result<f64> {
@@ -1013,7 +1253,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 && limits.checkpoint_every > 0
                 && self.iteration.is_multiple_of(limits.checkpoint_every)
             {
-                self.checkpoint()?.save(p)?;
+                self.save_checkpoint(p)?;
             }
             if let (Some(t), Some(r)) = (limits.target_return, report.eval_return)
                 && r >= t
@@ -1026,8 +1266,20 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         };
         self.flush()?;
         if let Some(p) = &limits.checkpoint_path {
-            self.checkpoint()?.save(p)?;
+            self.save_checkpoint(p)?;
         }
         Ok(reason)
+    }
+
+    /// [`Trainer::checkpoint`] (collective), written by rank 0 only.
+    ///
+    /// # Errors
+    /// A failing critic fit, exchange or write.
+    pub fn save_checkpoint(&mut self, path: &Path) -> Result<()> {
+        let ckpt = self.checkpoint()?;
+        if self.comm.rank() == 0 {
+            ckpt.save(path)?;
+        }
+        Ok(())
     }
 }

@@ -3,35 +3,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
-use common::{Reach, lin};
-use zoac_core::mlp_critic::MlpCriticConfig;
+use common::{Reach, es_config, lin, zoac_config};
 use zoac_core::{
-    Algorithm, Checkpoint, EsConfig, IterReport, RunLimits, Shaping, TrainConfig, Trainer,
-    ZoacConfig,
+    Algorithm, Checkpoint, IterReport, RunLimits, Shaping, TrainConfig, Trainer, ZoacConfig,
 };
-
-fn zoac_config(seed: u64) -> TrainConfig {
-    TrainConfig {
-        seed,
-        algorithm: Algorithm::Zoac(ZoacConfig {
-            workers: 3,
-            rollout_len: 7,
-            segments: 6,
-            sigma: 0.1,
-            critic: MlpCriticConfig {
-                hidden: vec![16, 16],
-                epochs: 2,
-                minibatches: 3,
-                ..MlpCriticConfig::default()
-            },
-            ..ZoacConfig::default()
-        }),
-        noise_table_size: 10_000,
-        eval_every: 2,
-        eval_episodes: 3,
-        ..TrainConfig::default()
-    }
-}
 
 fn factory() -> impl Fn() -> zoac_core::Result<Reach> + Send + Sync {
     || Ok(Reach::new(40))
@@ -122,22 +97,6 @@ fn resumed_run_equals_uninterrupted() {
         assert_eq!(resumed.critic(), full.critic());
         assert_eq!(resumed.env_steps(), full.env_steps());
         std::fs::remove_dir_all(&dir).ok();
-    }
-}
-
-fn es_config(seed: u64, l2: f64) -> TrainConfig {
-    TrainConfig {
-        seed,
-        algorithm: Algorithm::Es(EsConfig {
-            workers: 3,
-            directions: 3,
-            sigma: 0.1,
-            l2,
-            ..EsConfig::default()
-        }),
-        noise_table_size: 10_000,
-        eval_every: 0,
-        ..TrainConfig::default()
     }
 }
 

@@ -3,8 +3,12 @@
 
 use rand::{RngExt, SeedableRng};
 use zoac_core::error::check_len;
+use zoac_core::mlp_critic::MlpCriticConfig;
 use zoac_core::seed::ZRng;
-use zoac_core::{BoxSpace, Env, EnvSnapshot, Error, Parameterized, Policy, Result, Step};
+use zoac_core::{
+    Algorithm, BoxSpace, Env, EnvSnapshot, Error, EsConfig, Parameterized, Policy, Result, Step,
+    TrainConfig, ZoacConfig,
+};
 
 /// Point mass in the plane steered toward (1, −0.5); terminates when it leaves |x| ≤ 3.
 pub struct Reach {
@@ -148,4 +152,45 @@ impl Policy for Lin {
 
 pub fn lin() -> Lin {
     Lin { w: vec![0.0; 6] }
+}
+
+/// A small ZOAC run: 3 workers, 6 segments of 7 steps, a 16×16 critic.
+pub fn zoac_config(seed: u64) -> TrainConfig {
+    TrainConfig {
+        seed,
+        algorithm: Algorithm::Zoac(ZoacConfig {
+            workers: 3,
+            rollout_len: 7,
+            segments: 6,
+            sigma: 0.1,
+            critic: MlpCriticConfig {
+                hidden: vec![16, 16],
+                epochs: 2,
+                minibatches: 3,
+                ..MlpCriticConfig::default()
+            },
+            ..ZoacConfig::default()
+        }),
+        noise_table_size: 10_000,
+        eval_every: 2,
+        eval_episodes: 3,
+        ..TrainConfig::default()
+    }
+}
+
+/// A small ES run: 3 workers, 3 antithetic directions.
+pub fn es_config(seed: u64, l2: f64) -> TrainConfig {
+    TrainConfig {
+        seed,
+        algorithm: Algorithm::Es(EsConfig {
+            workers: 3,
+            directions: 3,
+            sigma: 0.1,
+            l2,
+            ..EsConfig::default()
+        }),
+        noise_table_size: 10_000,
+        eval_every: 0,
+        ..TrainConfig::default()
+    }
 }
