@@ -56,6 +56,18 @@ impl Comm for Threads {
     }
 }
 
+/// Runs `f` on `k` ranks, one thread each; the results in rank order.
+fn on_ranks<R: Send>(k: usize, f: impl Fn(Threads) -> R + Sync) -> Vec<R> {
+    std::thread::scope(|s| {
+        let f = &f;
+        let hs: Vec<_> = group(k)
+            .into_iter()
+            .map(|c| s.spawn(move || f(c)))
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    })
+}
+
 type T = Trainer<fn() -> zoac_core::Result<Reach>, common::Lin, MlpCritic>;
 
 fn make() -> zoac_core::Result<Reach> {
@@ -99,28 +111,19 @@ fn run_on(
     start: Option<&Checkpoint<MlpCritic>>,
     iters: usize,
 ) -> (Vec<Outcome>, Checkpoint<MlpCritic>) {
-    let results: Vec<(Outcome, Checkpoint<MlpCritic>)> = std::thread::scope(|s| {
-        let handles: Vec<_> = group(k)
-            .into_iter()
-            .map(|comm| {
-                s.spawn(move || {
-                    let t: T = match start {
-                        Some(c) => Trainer::resume(c.clone(), make as fn() -> _, lin()),
-                        None => Trainer::new(config.clone(), make as fn() -> _, lin()),
-                    }
-                    .unwrap();
-                    let mut t = t.distribute(Arc::new(comm)).unwrap();
-                    let reports: Vec<IterReport> =
-                        (0..iters).map(|_| t.iterate().unwrap()).collect();
-                    if k > 1 {
-                        assert!(reports.iter().all(|r| r.comm_bytes > 0));
-                    }
-                    let ck = t.checkpoint().unwrap();
-                    (outcome(&mut t, reports), ck)
-                })
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    let results = on_ranks(k, |comm| {
+        let t: T = match start {
+            Some(c) => Trainer::resume(c.clone(), make as fn() -> _, lin()),
+            None => Trainer::new(config.clone(), make as fn() -> _, lin()),
+        }
+        .unwrap();
+        let mut t = t.distribute(Arc::new(comm)).unwrap();
+        let reports: Vec<IterReport> = (0..iters).map(|_| t.iterate().unwrap()).collect();
+        if k > 1 {
+            assert!(reports.iter().all(|r| r.comm_bytes > 0));
+        }
+        let ck = t.checkpoint().unwrap();
+        (outcome(&mut t, reports), ck)
     });
     let ck = results[0].1.clone();
     (results.into_iter().map(|r| r.0).collect(), ck)
@@ -189,17 +192,9 @@ fn ranks_that_disagree_are_refused() {
     let mut g = group(1);
     let lone = g.pop().unwrap();
     assert!(t.distribute(Arc::new(lone)).is_ok());
-    let errors: Vec<String> = std::thread::scope(|s| {
-        let hs: Vec<_> = group(4)
-            .into_iter()
-            .map(|c| {
-                s.spawn(move || {
-                    let t: T = Trainer::new(zoac_config(1), make as fn() -> _, lin()).unwrap();
-                    t.distribute(Arc::new(c)).err().unwrap().to_string()
-                })
-            })
-            .collect();
-        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    let errors = on_ranks(4, |c| {
+        let t: T = Trainer::new(zoac_config(1), make as fn() -> _, lin()).unwrap();
+        t.distribute(Arc::new(c)).err().unwrap().to_string()
     });
     assert!(
         errors[0].contains("3 workers cannot be spread over 4 ranks"),
@@ -207,18 +202,10 @@ fn ranks_that_disagree_are_refused() {
         errors[0]
     );
     // Rank 1 started with another seed.
-    let errors: Vec<String> = std::thread::scope(|s| {
-        let hs: Vec<_> = group(2)
-            .into_iter()
-            .map(|c| {
-                s.spawn(move || {
-                    let seed = if c.rank == 1 { 2 } else { 1 };
-                    let t: T = Trainer::new(zoac_config(seed), make as fn() -> _, lin()).unwrap();
-                    t.distribute(Arc::new(c)).err().unwrap().to_string()
-                })
-            })
-            .collect();
-        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    let errors = on_ranks(2, |c| {
+        let seed = if c.rank == 1 { 2 } else { 1 };
+        let t: T = Trainer::new(zoac_config(seed), make as fn() -> _, lin()).unwrap();
+        t.distribute(Arc::new(c)).err().unwrap().to_string()
     });
     assert!(
         errors[0].contains("rank 1 started from a different config"),
