@@ -66,6 +66,9 @@ pub enum CliError {
     /// The conformance check found departures beyond the tolerances.
     #[error("conformance: {0}")]
     Conformance(String),
+    /// Rank 0 of a distributed run failed while reading what it shares (the message is its).
+    #[error("{0}")]
+    Rank0(String),
 }
 
 /// `Result` with [`CliError`].

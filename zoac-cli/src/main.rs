@@ -17,6 +17,7 @@
 //! Errors print as one line (`error: …`) with a non-zero exit status.
 #![deny(missing_docs)]
 
+mod cluster;
 mod config;
 mod conformance;
 mod error;
@@ -189,6 +190,10 @@ struct TrainArgs {
     /// Check the settings (task and policy included), print the resolved config, train nothing.
     #[arg(long)]
     dry_run: bool,
+    /// Under mpirun: seconds any one exchange between ranks may take before the run stops
+    /// with an error (it must cover the slowest rank's rollouts of one iteration).
+    #[arg(long, value_name = "SECS", default_value_t = 600.0)]
+    comm_timeout: f64,
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -224,7 +229,24 @@ fn run(cli: Cli) -> Result<()> {
                 quiet: a.quiet,
                 dry_run: a.dry_run,
             };
-            train::train(&req, &stop)
+            if !(a.comm_timeout.is_finite() && a.comm_timeout > 0.0) {
+                return Err(CliError::invalid(
+                    "--comm-timeout",
+                    a.comm_timeout,
+                    "must be a positive number of seconds",
+                ));
+            }
+            let cluster =
+                cluster::Cluster::start(std::time::Duration::from_secs_f64(a.comm_timeout))?;
+            let r = train::train(&req, &stop, &cluster);
+            if let Err(e) = &r
+                && cluster.size() > 1
+            {
+                // The other ranks wait in an exchange: end the whole job.
+                eprintln!("error: {}{}", cluster.prefix(), e.one_line());
+                cluster.abort(1);
+            }
+            r
         }
         Command::Eval {
             run,
@@ -319,7 +341,15 @@ fn main() -> ExitCode {
         Ok(c) => c,
         Err(code) => return code,
     };
-    let result = match cli.threads {
+    // Under MPI the ranks on one host share its cores.
+    let threads = cli.threads.or_else(|| {
+        let local = cluster::local_ranks();
+        (local > 1).then(|| {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            (cores / local).max(1)
+        })
+    });
+    let result = match threads {
         Some(0) => Err(CliError::invalid("--threads", 0, "must be >= 1")),
         Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(n).build() {
             Ok(pool) => pool.install(|| run(cli)),

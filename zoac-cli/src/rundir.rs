@@ -47,6 +47,10 @@ impl Versions {
     }
 }
 
+fn one() -> usize {
+    1
+}
+
 /// `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -76,6 +80,12 @@ pub struct Summary {
     pub final_eval_return: f64,
     /// Episodes per evaluation.
     pub eval_episodes: usize,
+    /// Processes the run was spread over (MPI ranks; 1 without MPI).
+    #[serde(default = "one")]
+    pub ranks: usize,
+    /// Bytes rank 0 sent plus received per iteration in this session (0 in one process).
+    #[serde(default)]
+    pub comm_bytes_per_iteration: f64,
     /// Versions.
     pub versions: Versions,
 }

@@ -1,6 +1,11 @@
 //! `zoac train`: resolve the config, make the run directory, train with a progress bar,
 //! checkpoint, and write the policies and the summary. Also `--resume`.
+//!
+//! Under `mpirun` (feature `mpi`) the same command runs one run over all ranks: rank 0 reads
+//! the config and checkpoint and shares them, every rank trains its share of the workers, and
+//! rank 0 alone writes the run directory.
 
+use crate::cluster::Cluster;
 use crate::config::{Overrides, RunConfig};
 use crate::error::{CliError, Result};
 use crate::rundir::{self, MetricsWriter, Summary, Versions};
@@ -32,11 +37,17 @@ pub struct TrainRequest {
     pub dry_run: bool,
 }
 
+/// Reads the config (rank 0) and gives it to every rank.
+fn shared_config(cluster: &Cluster, read: impl FnOnce() -> Result<RunConfig>) -> Result<RunConfig> {
+    let text = cluster.share("config", || Ok(read()?.to_toml()?.into_bytes()))?;
+    RunConfig::from_toml(&String::from_utf8_lossy(&text), "config (from rank 0)")
+}
+
 /// Runs `zoac train`. `stop` is set by Ctrl-C.
 ///
 /// # Errors
 /// Any invalid setting (before anything is written), task or training failures.
-pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>) -> Result<()> {
+pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> Result<()> {
     if let Some(dir) = &req.resume {
         if let Some(flag) = req.overrides.first_set() {
             return Err(CliError::invalid(
@@ -52,7 +63,7 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>) -> Result<()> {
                 "cannot be combined with --config, --seeds or --out",
             ));
         }
-        let mut cfg = rundir::load_config(dir)?;
+        let mut cfg = shared_config(cluster, || rundir::load_config(dir))?;
         if let Some(s) = req.overrides.steps {
             cfg.steps = s;
         }
@@ -62,15 +73,17 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>) -> Result<()> {
         cfg.validate()?;
         let setup = Setup::new(&cfg)?;
         if req.dry_run {
-            print!("{}", cfg.to_toml()?);
+            if cluster.is_root() {
+                print!("{}", cfg.to_toml()?);
+            }
             return Ok(());
         }
-        return run_one(&cfg, setup, dir, true, req.quiet, stop);
+        return run_one(&cfg, setup, dir, true, req.quiet, stop, cluster);
     }
-    let mut base = match &req.config {
-        Some(p) => RunConfig::load(p)?,
-        None => RunConfig::default(),
-    };
+    let mut base = shared_config(cluster, || match &req.config {
+        Some(p) => RunConfig::load(p),
+        None => Ok(RunConfig::default()),
+    })?;
     req.overrides.apply(&mut base)?;
     let seeds = if req.seeds.is_empty() {
         vec![base.train.seed]
@@ -87,12 +100,16 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>) -> Result<()> {
         runs.push((cfg, setup));
     }
     if req.dry_run {
-        for (cfg, _) in &runs {
+        for (cfg, _) in runs.iter().filter(|_| cluster.is_root()) {
             print!("{}", cfg.to_toml()?);
         }
         return Ok(());
     }
-    let stamp = rundir::timestamp();
+    // Rank 0's time stamp names the directory (only rank 0 writes it).
+    let stamp = String::from_utf8_lossy(
+        &cluster.share("run name", || Ok(rundir::timestamp().into_bytes()))?,
+    )
+    .into_owned();
     let several = runs.len() > 1;
     for (cfg, setup) in runs {
         if stop.load(Ordering::SeqCst) {
@@ -104,8 +121,10 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>) -> Result<()> {
             (Some(out), true) => out.join(format!("seed{}", cfg.train.seed)),
             (None, _) => Path::new("runs").join(name),
         };
-        prepare_new_dir(&dir)?;
-        run_one(&cfg, setup, &dir, false, req.quiet, stop)?;
+        if cluster.is_root() {
+            prepare_new_dir(&dir)?;
+        }
+        run_one(&cfg, setup, &dir, false, req.quiet, stop, cluster)?;
     }
     Ok(())
 }
@@ -140,6 +159,22 @@ fn progress_bar(cfg: &RunConfig, quiet: bool, start: u64) -> ProgressBar {
     pb
 }
 
+/// A failure to inject, for testing fault handling: `ZOAC_FAULT=RANK:ITERATION:die|hang`
+/// makes rank RANK crash (abort) or hang after it completes iteration ITERATION.
+fn injected_fault() -> Option<(usize, u64, bool)> {
+    let v = std::env::var("ZOAC_FAULT").ok()?;
+    let mut it = v.split(':');
+    let rank = it.next()?.parse().ok()?;
+    let iteration = it.next()?.parse().ok()?;
+    let hang = match it.next()? {
+        "hang" => true,
+        "die" => false,
+        _ => return None,
+    };
+    Some((rank, iteration, hang))
+}
+
+#[allow(clippy::too_many_arguments)]
 fn run_one(
     cfg: &RunConfig,
     setup: Setup,
@@ -147,7 +182,9 @@ fn run_one(
     resume: bool,
     quiet: bool,
     stop: &Arc<AtomicBool>,
+    cluster: &Cluster,
 ) -> Result<()> {
+    let root = cluster.is_root();
     let ckpt_path = dir.join(rundir::CHECKPOINT);
     let metrics_path = dir.join(rundir::METRICS);
     let Setup {
@@ -157,13 +194,16 @@ fn run_one(
         ..
     } = setup;
     let mut trainer: Trainer<_, _, MlpCritic> = if resume {
-        if !ckpt_path.is_file() {
-            return Err(CliError::run_dir(
-                dir,
-                format!("no {} to resume from", rundir::CHECKPOINT),
-            ));
-        }
-        let ckpt = Checkpoint::<MlpCritic>::load(&ckpt_path)?;
+        let bytes = cluster.share("checkpoint", || {
+            if !ckpt_path.is_file() {
+                return Err(CliError::run_dir(
+                    dir,
+                    format!("no {} to resume from", rundir::CHECKPOINT),
+                ));
+            }
+            std::fs::read(&ckpt_path).map_err(CliError::io(&ckpt_path))
+        })?;
+        let ckpt = Checkpoint::<MlpCritic>::from_json(&bytes, &ckpt_path.display().to_string())?;
         if ckpt.config != cfg.train {
             return Err(zoac_core::Error::CheckpointMismatch(format!(
                 "the [train] settings of {} differ from those in {}",
@@ -173,24 +213,55 @@ fn run_one(
             .into());
         }
         let t = Trainer::resume(ckpt, task, policy.clone())?;
-        rundir::truncate_metrics(&metrics_path, t.iteration())?;
+        if root {
+            rundir::truncate_metrics(&metrics_path, t.iteration())?;
+        }
         t
     } else {
         let t = Trainer::new(cfg.train.clone(), task, policy.clone())?;
-        rundir::write_atomic(&dir.join(rundir::CONFIG), cfg.to_toml()?.as_bytes())?;
-        rundir::write_atomic(
-            &metrics_path,
-            format!("{}\n", rundir::METRICS_HEADER).as_bytes(),
-        )?;
+        if root {
+            rundir::write_atomic(&dir.join(rundir::CONFIG), cfg.to_toml()?.as_bytes())?;
+            rundir::write_atomic(
+                &metrics_path,
+                format!("{}\n", rundir::METRICS_HEADER).as_bytes(),
+            )?;
+        }
         t
     };
-    let mut metrics = MetricsWriter::append(&metrics_path)?;
-    let pb = progress_bar(cfg, quiet, trainer.env_steps());
-    let log_lines = !quiet && pb.is_hidden();
+    if cluster.size() > 1 {
+        trainer = trainer.distribute(cluster.comm())?;
+    }
+    let mut metrics = if root {
+        Some(MetricsWriter::append(&metrics_path)?)
+    } else {
+        None
+    };
+    let fault = injected_fault().filter(|f| f.0 == trainer.rank().0);
+    let (mut comm_bytes, mut comm_iters) = (0u64, 0u64);
+    let pb = progress_bar(cfg, quiet || !root, trainer.env_steps());
+    let log_lines = !quiet && root && pb.is_hidden();
     let (seed, steps) = (cfg.train.seed, cfg.steps);
     let (mut sps, mut last_eval) = (None::<f64>, None::<f64>);
     let mut observer = |r: &IterReport| -> zoac_core::Result<Control> {
-        metrics.write(r)?;
+        if let Some(m) = metrics.as_mut() {
+            m.write(r)?;
+        }
+        comm_bytes += r.comm_bytes;
+        comm_iters += 1;
+        if let Some((rank, it, hang)) = fault
+            && r.iteration == it
+        {
+            eprintln!(
+                "rank {rank}: injected fault after iteration {it}: {}",
+                if hang { "hanging" } else { "dying" }
+            );
+            if !hang {
+                std::process::abort();
+            }
+            loop {
+                std::thread::sleep(std::time::Duration::from_secs(3600));
+            }
+        }
         pb.set_position(r.env_steps.min(steps));
         if r.iter_time_s > 0.0 {
             // Smoothed steps per second over the last iterations.
@@ -223,8 +294,11 @@ fn run_one(
     let reason = trainer.run(&limits, &mut [&mut observer]);
     pb.finish_and_clear();
     let reason = reason?;
-    // Final evaluation, policies, summary.
+    // Final evaluation (all ranks take part), then rank 0 writes policies and summary.
     let rets = trainer.evaluate()?;
+    if !root {
+        return Ok(());
+    }
     let final_eval = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
     let spec = cfg.policy.clone();
     let final_policy = trainer.policy()?;
@@ -265,6 +339,8 @@ fn run_one(
         best_eval_return: Some(best_eval),
         final_eval_return: final_eval,
         eval_episodes: rets.len(),
+        ranks: cluster.size(),
+        comm_bytes_per_iteration: comm_bytes as f64 / comm_iters.max(1) as f64,
         versions: Versions::current(),
     };
     let json = serde_json::to_vec_pretty(&summary)

@@ -2,21 +2,11 @@
 //! MountainCarContinuous-v0), so they run in seconds.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+use common::{json, metrics_without_time, run_ok, scratch, zoac};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn zoac() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_zoac"))
-}
-
-/// A fresh scratch folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("zoac-cli-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// A small, fast ZOAC config on Pendulum-v1 (1280 steps per iteration).
 fn quick_config(dir: &Path, steps: u64, extra_algo: &str) -> PathBuf {
@@ -50,17 +40,6 @@ hidden = [32, 32]
     p
 }
 
-fn run_ok(cmd: &mut Command) -> Output {
-    let out = cmd.output().unwrap();
-    assert!(
-        out.status.success(),
-        "failed: {}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
 fn train(config: &Path, out: &Path, extra: &[&str]) -> Output {
     run_ok(
         zoac()
@@ -72,29 +51,6 @@ fn train(config: &Path, out: &Path, extra: &[&str]) -> Output {
             .arg("--quiet")
             .args(extra),
     )
-}
-
-/// metrics.csv without the time columns (wall_time_s, steps_per_s).
-fn metrics_without_time(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let keep: Vec<usize> = header
-        .iter()
-        .enumerate()
-        .filter(|(_, h)| !matches!(**h, "wall_time_s" | "steps_per_s"))
-        .map(|(i, _)| i)
-        .collect();
-    lines
-        .map(|l| {
-            let cells: Vec<&str> = l.split(',').collect();
-            keep.iter().map(|&i| cells[i]).collect::<Vec<_>>().join(",")
-        })
-        .collect()
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 fn final_params(dir: &Path) -> Vec<f64> {

@@ -164,6 +164,10 @@ pub struct Checkpoint<C> {
     pub best_normalizer: Option<ObsNormalizer>,
     /// Wall time used so far, seconds.
     pub wall_time_s: f64,
+    /// Loss of the critic fit applied when the checkpoint was taken; the next iteration
+    /// reports it (as it would have, had the fit overlapped that iteration).
+    #[serde(default)]
+    pub flushed_loss: Option<f64>,
 }
 
 /// Current checkpoint format.
@@ -196,13 +200,21 @@ impl<C: Serialize + DeserializeOwned> Checkpoint<C> {
             path: path.display().to_string(),
             source,
         })?;
-        let c: Self = serde_json::from_slice(&bytes).map_err(|e| Error::Corrupt {
-            path: path.display().to_string(),
+        Self::from_json(&bytes, &path.display().to_string())
+    }
+
+    /// Decodes a checkpoint from the bytes of a checkpoint file; `origin` names them in errors.
+    ///
+    /// # Errors
+    /// [`Error::Corrupt`] when they do not decode or have another format version.
+    pub fn from_json(bytes: &[u8], origin: &str) -> Result<Self> {
+        let c: Self = serde_json::from_slice(bytes).map_err(|e| Error::Corrupt {
+            path: origin.to_string(),
             reason: e.to_string(),
         })?;
         if c.format_version != CHECKPOINT_FORMAT {
             return Err(Error::Corrupt {
-                path: path.display().to_string(),
+                path: origin.to_string(),
                 reason: format!(
                     "format version {} (this build reads {CHECKPOINT_FORMAT})",
                     c.format_version
@@ -332,6 +344,9 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     /// `fit_obs` / `fit_targets` hold data of iteration `pending_fit` that the critic has not
     /// been fitted to yet (the fit overlaps the next iteration's rollouts).
     pending_fit: Option<u64>,
+    /// Loss of a fit applied early by [`Trainer::flush`], reported by the next iteration as if
+    /// the fit had overlapped it.
+    flushed_loss: Option<f64>,
     /// The ranks of this run, and this rank's workers (ids `local`).
     comm: Arc<dyn Comm>,
     local: Range<usize>,
@@ -492,6 +507,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             fit_obs: Vec::new(),
             fit_targets: Vec::new(),
             pending_fit: None,
+            flushed_loss: None,
             config,
             factory,
             template: policy,
@@ -549,6 +565,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         t.best_theta = ckpt.best_theta;
         t.best_normalizer = ckpt.best_normalizer;
         t.wall_before = ckpt.wall_time_s;
+        t.flushed_loss = ckpt.flushed_loss;
         Ok(t)
     }
 
@@ -561,9 +578,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         match (self.pending_fit.take(), self.critic.as_mut()) {
             (Some(it), Some(critic)) => {
                 let mut rng = rng_for(self.config.seed, Stream::Critic, it, 0, 0);
-                Ok(Some(
-                    critic.fit(&self.fit_obs, &self.fit_targets, &mut rng)?.loss,
-                ))
+                let loss = critic.fit(&self.fit_obs, &self.fit_targets, &mut rng)?.loss;
+                self.flushed_loss = Some(loss);
+                Ok(Some(loss))
             }
             _ => Ok(None),
         }
@@ -591,6 +608,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             best_theta: self.best_theta.clone(),
             best_normalizer: self.best_normalizer.clone(),
             wall_time_s: self.wall_time_s(),
+            flushed_loss: self.flushed_loss,
         })
     }
 
@@ -986,7 +1004,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         );
         self.theta = theta;
         res?;
-        let critic_loss = fit?;
+        let critic_loss = fit?.or(self.flushed_loss.take());
 
         // 2–3. Critic values (before the update), segment advantages (Eq. 15), targets (Eq. 13).
         let od = self.normalizer.dim();
