@@ -18,8 +18,8 @@ OUT=runs/bench-mpi
 rm -rf "$OUT"
 mkdir -p "$OUT"
 field() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"; }
-echo "| config | layout | env steps/s | bytes/iteration (rank 0) |"
-echo "|---|---|---:|---:|"
+echo "| config | layout | env steps/s | bytes/iteration (rank 0) | exchange ms/iteration (rank 0) |"
+echo "|---|---|---:|---:|---:|"
 for t in hopper-linear hopper-neural halfcheetah-linear; do
   for layout in "1 process, 1 thread" "1 process, 2 threads" "2 ranks, 1 thread each"; do
     case "$layout" in
@@ -30,7 +30,8 @@ for t in hopper-linear hopper-neural halfcheetah-linear; do
     dir="$OUT/$t-$(echo "$layout" | tr -cd 'a-z0-9')"
     "${launch[@]}" train --config "configs/zoac-$t.toml" --steps "$STEPS" --eval-every 0 \
       --checkpoint-every 0 --quiet --out "$dir" >/dev/null
-    printf '| zoac-%s | %s | %.0f | %.0f |\n' "$t" "$layout" \
-      "$(field "$dir/summary.json" steps_per_s)" "$(field "$dir/summary.json" comm_bytes_per_iteration)"
+    printf '| zoac-%s | %s | %.0f | %.0f | %.2f |\n' "$t" "$layout" \
+      "$(field "$dir/summary.json" steps_per_s)" "$(field "$dir/summary.json" comm_bytes_per_iteration)" \
+      "$(python3 -c "import json,sys; print(1e3*json.load(open(sys.argv[1]))['comm_s_per_iteration'])" "$dir/summary.json")"
   done
 done

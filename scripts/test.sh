@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # The whole test suite: every crate of the workspace (the test profile is optimized), the
 # custom-controller crate that uses zoac as a dependency, and the examples on small budgets.
+# The zoac binary is tested with its `mpi` feature (mpirun with 2 and 3 ranks, faults, ranks in
+# two network namespaces); scripts/setup-mpi.sh (called by ./run test) installs OpenMPI.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export CARGO_TERM_COLOR="${CARGO_TERM_COLOR:-never}"
-echo "== cargo test --workspace (unit, integration and doc tests; examples are built)"
-cargo test --workspace "$@"
+echo "== cargo test --workspace (unit, integration and doc tests; examples are built; MPI tests)"
+cargo test --workspace --features zoac-cli/mpi "$@"
 if [ -f examples/custom-controller/Cargo.toml ]; then
   echo "== examples/custom-controller"
   cargo test --manifest-path examples/custom-controller/Cargo.toml

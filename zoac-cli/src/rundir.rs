@@ -86,6 +86,9 @@ pub struct Summary {
     /// Bytes rank 0 sent plus received per iteration in this session (0 in one process).
     #[serde(default)]
     pub comm_bytes_per_iteration: f64,
+    /// Seconds rank 0 spent per iteration in exchanges (waiting for slower ranks included).
+    #[serde(default)]
+    pub comm_s_per_iteration: f64,
     /// Versions.
     pub versions: Versions,
 }

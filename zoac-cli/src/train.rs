@@ -237,7 +237,7 @@ fn run_one(
         None
     };
     let fault = injected_fault().filter(|f| f.0 == trainer.rank().0);
-    let (mut comm_bytes, mut comm_iters) = (0u64, 0u64);
+    let (mut comm_bytes, mut comm_s, mut comm_iters) = (0u64, 0.0f64, 0u64);
     let pb = progress_bar(cfg, quiet || !root, trainer.env_steps());
     let log_lines = !quiet && root && pb.is_hidden();
     let (seed, steps) = (cfg.train.seed, cfg.steps);
@@ -247,6 +247,7 @@ fn run_one(
             m.write(r)?;
         }
         comm_bytes += r.comm_bytes;
+        comm_s += r.comm_time_s;
         comm_iters += 1;
         if let Some((rank, it, hang)) = fault
             && r.iteration == it
@@ -341,6 +342,7 @@ fn run_one(
         eval_episodes: rets.len(),
         ranks: cluster.size(),
         comm_bytes_per_iteration: comm_bytes as f64 / comm_iters.max(1) as f64,
+        comm_s_per_iteration: comm_s / comm_iters.max(1) as f64,
         versions: Versions::current(),
     };
     let json = serde_json::to_vec_pretty(&summary)

@@ -73,6 +73,10 @@ pub struct IterReport {
     /// Bytes this rank sent plus received in this iteration's exchanges (0 in one process).
     #[serde(default)]
     pub comm_bytes: u64,
+    /// Seconds this rank spent in this iteration's exchanges, waiting for slower ranks
+    /// included (0 in one process).
+    #[serde(default)]
+    pub comm_time_s: f64,
 }
 
 /// What an observer asks the loop to do next.
@@ -356,6 +360,7 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     xout: Vec<u8>,
     xlens: Vec<usize>,
     comm_bytes: u64,
+    comm_time_s: f64,
 }
 
 /// What the engine keeps of one worker's iteration besides its segments.
@@ -481,6 +486,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             xout: Vec::new(),
             xlens: Vec::new(),
             comm_bytes: 0,
+            comm_time_s: 0.0,
             obs_stat: RunningStat::new(od),
             normalizer,
             theta,
@@ -757,9 +763,11 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
 
     /// All-gathers this rank's part of an exchange; returns the parts.
     fn exchange(&mut self, what: &'static str) -> Result<()> {
+        let t0 = Instant::now();
         self.comm
             .all_gather(what, &self.xbuf, &mut self.xout, &mut self.xlens)?;
         self.comm_bytes += (self.xbuf.len() + self.xout.len()) as u64;
+        self.comm_time_s += t0.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -901,6 +909,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     pub fn iterate(&mut self) -> Result<IterReport> {
         let t0 = Instant::now();
         self.comm_bytes = 0;
+        self.comm_time_s = 0.0;
         let (grad_norm, critic_loss) = match self.config.algorithm.clone() {
             Algorithm::Zoac(z) => self.iterate_zoac(&z)?,
             Algorithm::Es(e) => (self.iterate_es(&e)?, None),
@@ -949,6 +958,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             wall_time_s: self.wall_time_s(),
             iter_time_s: t0.elapsed().as_secs_f64(),
             comm_bytes: self.comm_bytes,
+            comm_time_s: self.comm_time_s,
         })
     }
 

@@ -96,7 +96,7 @@ fn outcome(t: &mut T, reports: Vec<IterReport>) -> Outcome {
         reports: reports
             .into_iter()
             .map(|mut r| {
-                (r.wall_time_s, r.iter_time_s, r.comm_bytes) = (0.0, 0.0, 0);
+                (r.wall_time_s, r.iter_time_s, r.comm_bytes, r.comm_time_s) = (0.0, 0.0, 0, 0.0);
                 r
             })
             .collect(),
