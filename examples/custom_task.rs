@@ -3,45 +3,26 @@
 //! `cargo run --release --example custom_task -- [steps] [seed]`
 use rand::{RngExt, SeedableRng};
 use zoac::core::error::{check_finite, check_len};
-use zoac::core::seed::ZRng;
-use zoac::core::{Algorithm, BoxSpace, Env, Result, RunLimits, Step, TrainConfig, Trainer, ZoacConfig};
-use zoac::policies::{Linear, LinearConfig};
-
+use zoac::core::{AdamConfig, Algorithm, BoxSpace, Env, Result, RunLimits, Step, TrainConfig, Trainer, ZoacConfig};
+use zoac::{core::seed::ZRng, policies::Linear};
 // ANCHOR: task
 /// A room heated towards 21 °C while the outside temperature drifts. Each step (6 min):
 /// `T += 0.1·(0.2·(T_out − T) + 8·a)`, heater power `a ∈ [0, 1]`. Observation: the room's and
 /// the outside's offsets from 21 °C. Reward `−(T − 21)² − 0.5·a`; 240 steps (a day).
-struct Thermostat {
-    room: f64,
-    outside: f64,
-    t: usize,
-    rng: ZRng,
-}
-
+#[rustfmt::skip]
+struct Thermostat { room: f64, outside: f64, t: usize, rng: ZRng }
 const SETPOINT: f64 = 21.0;
 const HORIZON: usize = 240;
-
+#[rustfmt::skip] // the sizes, the spaces and the time limit: constants of the task, one line each
 impl Env for Thermostat {
-    fn obs_dim(&self) -> usize {
-        2
-    }
-    fn act_dim(&self) -> usize {
-        1
-    }
-    fn action_space(&self) -> BoxSpace {
-        BoxSpace::uniform(1, 0.0, 1.0)
-    }
-    fn observation_space(&self) -> BoxSpace {
-        BoxSpace::uniform(2, f64::NEG_INFINITY, f64::INFINITY)
-    }
-    fn max_episode_steps(&self) -> Option<usize> {
-        Some(HORIZON)
-    }
+    fn obs_dim(&self) -> usize { 2 }
+    fn act_dim(&self) -> usize { 1 }
+    fn action_space(&self) -> BoxSpace { BoxSpace::uniform(1, 0.0, 1.0) }
+    fn observation_space(&self) -> BoxSpace { BoxSpace::uniform(2, f64::NEG_INFINITY, f64::INFINITY) }
+    fn max_episode_steps(&self) -> Option<usize> { Some(HORIZON) }
     fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> Result<()> {
         check_len("observation", 2, obs.len())?;
-        if let Some(s) = seed {
-            self.rng = ZRng::seed_from_u64(s); // the task owns a named, seeded PRNG
-        }
+        if let Some(s) = seed { self.rng = ZRng::seed_from_u64(s) } // the task owns a named, seeded PRNG
         (self.room, self.outside, self.t) = (self.rng.random_range(12.0..24.0), self.rng.random_range(-5.0..15.0), 0);
         obs.copy_from_slice(&[self.room - SETPOINT, self.outside - SETPOINT]);
         Ok(())
@@ -56,21 +37,18 @@ impl Env for Thermostat {
         self.t += 1;
         obs.copy_from_slice(&[self.room - SETPOINT, self.outside - SETPOINT]);
         let reward = -(self.room - SETPOINT).powi(2) - 0.5 * a;
-        // No terminal state: the task itself cuts the episode at its time limit (`truncated`,
-        // so the engine bootstraps through it).
-        Ok(Step { reward, terminated: false, truncated: self.t >= HORIZON })
+        Ok(Step { reward, terminated: false, truncated: self.t >= HORIZON }) // a time limit, not a terminal state
     }
 }
 // ANCHOR_END: task
 
 fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
-    let mut args = std::env::args().skip(1);
-    let steps: u64 = args.next().map_or(Ok(100_000), |s| s.parse())?;
-    let seed: u64 = args.next().map_or(Ok(0), |s| s.parse())?;
+    let mut args = std::env::args().skip(1).map(|s| s.parse::<u64>());
+    let (steps, seed) = (args.next().unwrap_or(Ok(100_000))?, args.next().unwrap_or(Ok(0))?);
     // ANCHOR: train
     let factory = || Ok(Thermostat { room: 0.0, outside: 0.0, t: 0, rng: ZRng::seed_from_u64(0) });
-    let policy = Linear::new(2, 1, &LinearConfig { bias: true })?; // a = W·s + b
-    let mut zoac = ZoacConfig { sigma: 0.3, actor: zoac::core::AdamConfig::with_lr(0.1), ..ZoacConfig::default() };
+    let policy = Linear::new(2, 1, &zoac::policies::LinearConfig { bias: true })?; // a = W·s + b
+    let mut zoac = ZoacConfig { sigma: 0.3, actor: AdamConfig::with_lr(0.1), ..ZoacConfig::default() };
     zoac.critic.hidden = vec![64, 64]; // a small task: a small critic
     let config = TrainConfig { seed, algorithm: Algorithm::Zoac(zoac), ..TrainConfig::default() };
     let mut trainer = Trainer::new(config, factory, policy)?;

@@ -5,15 +5,12 @@
 use zoac::core::gae::{segment_advantage, td_residuals};
 use zoac::core::seed::{Stream, rng_for};
 use zoac::core::{noise::NoiseTable, *};
-use zoac::envs::classic::Pendulum;
-use zoac::policies::{Linear, LinearConfig};
+use zoac::{envs::classic::Pendulum, policies::Linear};
 const N: usize = 10; // steps per perturbation (ZOAC); ES runs one perturbation for all N·H steps
 const H: usize = 20; // perturbations per trajectory (ZOAC); N·H = 200, Pendulum's episode
 const SIGMA: f64 = 0.1; // parameter-noise std
 const GAMMA: f64 = 0.99;
 const WORKERS: usize = 4; // n trajectories per estimate
-/// Weighs one perturbation from its normalized states s_0..=s_len and rewards.
-type Weigh<'a> = &'a mut dyn FnMut(&[f64], &[f64]) -> Result<f64>;
 
 fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -23,63 +20,51 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
     let mut z = ZoacConfig { rollout_len: N, segments: H, sigma: SIGMA, gamma: GAMMA, ..ZoacConfig::default() };
     (z.critic.hidden, z.critic.adam.lr, z.critic.epochs) = (vec![64, 64], 3e-3, 10);
     let config = TrainConfig { algorithm: Algorithm::Zoac(z), eval_every: 0, ..TrainConfig::default() };
-    let mut trainer = Trainer::new(config, || Ok(Pendulum::default()), Linear::new(3, 1, &LinearConfig::default())?)?;
+    let mut trainer = Trainer::new(config, || Ok(Pendulum::default()), Linear::new(3, 1, &Default::default())?)?;
     trainer.run(&RunLimits { max_env_steps: Some(warmup), ..RunLimits::default() }, &mut [])?;
-    let (theta, nz, mut policy) = (trainer.theta().to_vec(), trainer.normalizer().clone(), trainer.policy()?);
-    let mut critic = trainer.critic().cloned().ok_or("no critic")?;
-    let (table, mut rng, mut env, d) =
-        (NoiseTable::new(1 << 20, 1)?, rng_for(1, Stream::Perturbation, 0, 0, 0), Pendulum::default(), theta.len());
+    let (theta, nz, mut policy) = (trainer.theta(), trainer.normalizer(), trainer.policy()?);
+    let (mut critic, table) = (trainer.critic().cloned().ok_or("no critic")?, NoiseTable::new(1 << 20, 1)?);
+    let (mut rng, mut env, d) = (rng_for(1, Stream::Perturbation, 0, 0, 0), Pendulum::default(), theta.len());
+    let (mut alpha, mut beta) = (0.0f64, 0.0f64); // max |r| and max |V_w| seen
     // ANCHOR: trajectory
-    // One trajectory of N·H steps from reset(seed) with a fresh ε every `len` steps; adds
-    // weigh(normalized states s_0..=s_len, rewards) · ε to g for each perturbation.
-    let mut trajectory = |seed, len, g: &mut [f64], weigh: Weigh<'_>| -> Result<()> {
-        let (mut raw, mut s, mut a, mut pert, mut obs, mut rew) =
-            ([0.0; 3], [0.0; 3], [0.0], vec![0.0; d], vec![], vec![]);
+    // One trajectory of N·H steps from reset(seed), a fresh ε every `len` steps, each ε weighted by its
+    // residual Σ_k γ^k δ_k, δ_k = r_k + γ V(s_{k+1}) − V(s_k) (Eq. 15 with λ = 1), under the fixed critic
+    // or, without one, V = 0: then the weight is the discounted return. Adds w · ε / (n σ · #ε) to g.
+    let mut trajectory = |seed, len, mut critic: Option<&mut MlpCritic>, g: &mut [f64]| -> Result<()> {
+        let (mut raw, mut s, mut a, mut v, mut dl) = ([0.0; 3], [0.0; 3], [0.0], vec![0.0; len + 1], vec![0.0; len]);
         env.reset(Some(seed), &mut raw)?;
         for _ in 0..N * H / len {
             let e = table.slice(table.sample_index(d, &mut rng), d)?; // ε, from the shared noise table
-            pert.iter_mut().zip(&theta).zip(e).for_each(|((p, t), &e)| *p = t + SIGMA * f64::from(e));
-            policy.set_params(&pert)?;
-            rew.clear();
+            policy.set_params(&theta.iter().zip(e).map(|(t, &e)| t + SIGMA * f64::from(e)).collect::<Vec<_>>())?;
             nz.normalize(&raw, &mut s)?;
-            obs.clear();
-            obs.extend_from_slice(&s);
+            let (mut states, mut rewards) = (s.to_vec(), vec![]); // s_0..=s_len, r_0..r_{len−1}
             for _ in 0..len {
                 policy.act(&s, &mut a)?;
-                rew.push(env.step(&a, &mut raw)?.reward);
+                rewards.push(env.step(&a, &mut raw)?.reward);
                 nz.normalize(&raw, &mut s)?;
-                obs.extend_from_slice(&s);
+                states.extend_from_slice(&s);
             }
-            let w = weigh(&obs, &rew)?;
+            if let Some(c) = critic.as_deref_mut() {
+                c.values(&states, &mut v)?; // V(s_0..=s_len); v stays 0 without a critic
+            }
+            alpha = rewards.iter().fold(alpha, |m: f64, r| m.max(r.abs()));
+            beta = v.iter().fold(beta, |m: f64, x| m.max(x.abs()));
+            td_residuals(&rewards, &v[..len], &v[1..], GAMMA, &mut dl);
+            let w = segment_advantage(&dl, GAMMA) / ((WORKERS * N * H / len) as f64 * SIGMA);
             g.iter_mut().zip(e).for_each(|(g, &e)| *g += w * f64::from(e));
         }
         Ok(())
     };
     // ANCHOR_END: trajectory
-    let (mut alpha, mut beta, mut es, mut zo, mut v, mut dl) =
-        (0.0f64, 0.0f64, vec![], vec![], vec![0.0; N + 1], vec![0.0; N]);
-    for k in 0..estimates as u64 {
-        let (mut g_es, mut g_zo) = (vec![0.0; d], vec![0.0; d]);
-        for seed in k * WORKERS as u64..(k + 1) * WORKERS as u64 {
-            // ANCHOR: estimators
-            // ES, Eq. 9: one ε per trajectory, weighted by its discounted return over N·H steps.
-            trajectory(seed, N * H, &mut g_es, &mut |_, r| {
-                alpha = r.iter().fold(alpha, |m, r| m.max(r.abs()));
-                Ok(segment_advantage(r, GAMMA) / (WORKERS as f64 * SIGMA))
-            })?;
-            // ZOAC, Eq. 10: one ε per N steps, weighted by its N-step residual
-            // Σ γ^k r_k + γ^N V(s_N) − V(s_0) = Σ γ^k δ_k (Eq. 15 with λ = 1), the critic fixed.
-            trajectory(seed, N, &mut g_zo, &mut |s, r| {
-                critic.values(s, &mut v)?;
-                beta = v.iter().fold(beta, |m, x| m.max(x.abs()));
-                td_residuals(r, &v[..N], &v[1..], GAMMA, &mut dl);
-                Ok(segment_advantage(&dl, GAMMA) / ((WORKERS * H) as f64 * SIGMA))
-            })?;
-            // ANCHOR_END: estimators
-        }
-        es.push(g_es);
-        zo.push(g_zo);
+    // ANCHOR: estimators
+    // Estimate k sums trajectories n·k .. n·k + n − 1; both estimators start from the same states.
+    let (mut es, mut zo) = (vec![vec![0.0; d]; estimates], vec![vec![0.0; d]; estimates]);
+    for seed in 0..(estimates * WORKERS) as u64 {
+        let k = seed as usize / WORKERS;
+        trajectory(seed, N * H, None, &mut es[k])?; // ES, Eq. 9: one ε per trajectory, no critic
+        trajectory(seed, N, Some(&mut critic), &mut zo[k])?; // ZOAC, Eq. 10: one ε per N steps
     }
+    // ANCHOR_END: estimators
     // ANCHOR: report
     // Var(g) = trace of the covariance = Σ_l E[g_l²] − (E g_l)², over the independent estimates.
     let mean = |gs: &[Vec<f64>], f: &dyn Fn(&Vec<f64>) -> f64| gs.iter().map(f).sum::<f64>() / gs.len() as f64;
