@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Runs every example of examples/ to completion on a small budget (release build) and checks that
-# each exits 0 and prints its key line. Called by scripts/test.sh; MuJoCo must be set up
-# (scripts/setup-mujoco.sh, which ./run test does first).
+# each exits 0 and prints its key line; then checks and builds the guide (scripts/check-guide.sh).
+# Called by scripts/test.sh; MuJoCo must be set up (scripts/setup-mujoco.sh, which ./run test does
+# first).
 #
-#   scripts/run-examples.sh            # all examples
+#   scripts/run-examples.sh            # all examples, then the guide
 #   scripts/run-examples.sh variance   # only those whose name matches
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -55,35 +56,10 @@ for entry in "${examples[@]}"; do
   rm -f "$out"
 done
 echo "== examples ran in $(( $(date +%s) - total_start )) s"
-# The guide includes its snippets from these files ({{#include FILE:ANCHOR}} or FILE:FROM:TO):
-# every file must exist and every anchor be there (mdbook itself only warns). Then, when mdbook
-# is installed, the book must build.
-if [ -z "$filter" ]; then
-  echo "== docs/guide includes"
-  while IFS= read -r inc; do
-    spec="${inc#\{\{#include ../../../}"
-    spec="${spec%\}\}}"
-    file="${spec%%:*}"
-    rest=""
-    [[ "$spec" == *:* ]] && rest="${spec#*:}"
-    if [ ! -f "$file" ]; then
-      echo "FAIL docs/guide includes missing file $file"
-      failed=$((failed + 1))
-    elif [[ -n "$rest" && ! "$rest" =~ ^[0-9]+:[0-9]+$ ]] && ! grep -q "ANCHOR: $rest\$" "$file"; then
-      echo "FAIL docs/guide includes missing anchor $rest in $file"
-      failed=$((failed + 1))
-    elif [[ "$rest" =~ ^[0-9]+:([0-9]+)$ ]] && [ "$(wc -l <"$file")" -lt "${BASH_REMATCH[1]}" ]; then
-      echo "FAIL docs/guide includes lines $rest beyond the end of $file"
-      failed=$((failed + 1))
-    fi
-  done < <(grep -ho '{{#include [^}]*}}' docs/guide/src/*.md)
-  if command -v mdbook >/dev/null 2>&1; then
-    echo "== mdbook build docs/guide"
-    if ! mdbook build docs/guide >/dev/null 2>&1; then
-      echo "FAIL mdbook build docs/guide"
-      failed=$((failed + 1))
-    fi
-  fi
+# Then the guide, whose snippets come from these files: its includes and its build with the pinned
+# mdBook (scripts/check-guide.sh installs it the first time).
+if [ -z "$filter" ] && ! scripts/check-guide.sh; then
+  failed=$((failed + 1))
 fi
 echo "examples: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

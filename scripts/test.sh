@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite: every crate of the workspace (the test profile is optimized), the
-# custom-controller crate that uses zoac as a dependency, and the examples on small budgets.
+# custom-controller crate that uses zoac as a dependency, the examples on small budgets and the
+# guide's build (mdBook, pinned and installed on first use by scripts/check-guide.sh).
 # The zoac binary is tested with its `mpi` feature (mpirun with 2 and 3 ranks, faults, ranks in
 # two network namespaces); scripts/setup-mpi.sh (called by ./run test) installs OpenMPI.
 set -euo pipefail
