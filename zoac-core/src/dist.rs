@@ -18,7 +18,7 @@
 //! every exchange, so replicas that drift apart (different binaries or CPUs) stop the run with
 //! an error instead of silently training different policies.
 //!
-//! [`SingleProcess`] is the default; the `mpi` feature adds [`crate::mpi::MpiComm`].
+//! [`SingleProcess`] is the default; the `mpi` feature adds `zoac_core::mpi::MpiComm`.
 
 use crate::error::{Error, Result};
 use std::ops::Range;

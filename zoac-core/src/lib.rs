@@ -26,6 +26,7 @@ pub mod optim;
 pub mod policy;
 pub mod rollout;
 pub mod seed;
+pub mod theory;
 pub mod trainer;
 
 pub use config::{Algorithm, ArsConfig, EsConfig, ObsNormConfig, Shaping, TrainConfig, ZoacConfig};
