@@ -1251,6 +1251,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         observers: &mut [&mut dyn Observer],
     ) -> Result<StopReason> {
         let start = Instant::now();
+        let mut observer_stop = false;
         let reason = loop {
             if let Some(s) = limits.max_env_steps
                 && self.env_steps >= s
@@ -1262,15 +1263,21 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             {
                 break StopReason::Iterations;
             }
-            if limits.time_limit.is_some_and(|t| start.elapsed() >= t) {
-                break StopReason::TimeLimit;
-            }
-            if limits
-                .stop
-                .as_ref()
-                .is_some_and(|s| s.load(Ordering::SeqCst))
+            // The clock, the stop flag and observers are per process: ranks agree on them.
+            let local = if limits.time_limit.is_some_and(|t| start.elapsed() >= t) {
+                Some(StopReason::TimeLimit)
+            } else if observer_stop
+                || limits
+                    .stop
+                    .as_ref()
+                    .is_some_and(|s| s.load(Ordering::SeqCst))
             {
-                break StopReason::Requested;
+                Some(StopReason::Requested)
+            } else {
+                None
+            };
+            if let Some(r) = self.agree_stop(local)? {
+                break r;
             }
             let report = self.iterate()?;
             let mut stop = false;
@@ -1288,15 +1295,36 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             {
                 break StopReason::Target;
             }
-            if stop {
+            if stop && self.comm.size() == 1 {
                 break StopReason::Requested;
             }
+            observer_stop |= stop;
         };
         self.flush()?;
         if let Some(p) = &limits.checkpoint_path {
             self.save_checkpoint(p)?;
         }
         Ok(reason)
+    }
+
+    /// Whether to stop before the next iteration: this rank's wish, or any rank's when
+    /// distributed (a Ctrl-C, a clock or an observer on one rank stops all at the same point).
+    fn agree_stop(&mut self, local: Option<StopReason>) -> Result<Option<StopReason>> {
+        if self.comm.size() == 1 {
+            return Ok(local);
+        }
+        self.xbuf.clear();
+        self.xbuf.push(match local {
+            None => 0,
+            Some(StopReason::TimeLimit) => 1,
+            Some(_) => 2,
+        });
+        self.exchange("stop")?;
+        Ok(match self.xout.iter().copied().max().unwrap_or(0) {
+            0 => None,
+            1 => Some(StopReason::TimeLimit),
+            _ => Some(StopReason::Requested),
+        })
     }
 
     /// [`Trainer::checkpoint`] (collective), written by rank 0 only.

@@ -8,7 +8,10 @@ use common::{Reach, es_config, lin, zoac_config};
 use std::sync::{Arc, Barrier, Mutex};
 use zoac_core::dist::Comm;
 use zoac_core::mlp_critic::MlpCritic;
-use zoac_core::{Algorithm, ArsConfig, Checkpoint, IterReport, TrainConfig, Trainer};
+use zoac_core::{
+    Algorithm, ArsConfig, Checkpoint, Control, IterReport, Observer, RunLimits, StopReason,
+    TrainConfig, Trainer,
+};
 
 /// K ranks in one process: each rank's `Comm` shares the slots and a barrier.
 struct Threads {
@@ -212,4 +215,47 @@ fn ranks_that_disagree_are_refused() {
         "{}",
         errors[0]
     );
+}
+
+/// Stops after iteration `at` (on one rank only).
+struct StopAt(Option<u64>);
+impl Observer for StopAt {
+    fn observe(&mut self, r: &IterReport) -> zoac_core::Result<Control> {
+        Ok(if Some(r.iteration) == self.0 {
+            Control::Stop
+        } else {
+            Control::Continue
+        })
+    }
+}
+
+#[test]
+fn a_stop_on_one_rank_stops_every_rank_at_the_same_iteration() {
+    let stopped = on_ranks(3, |c| {
+        let rank = c.rank;
+        let t: T = Trainer::new(zoac_config(3), make as fn() -> _, lin()).unwrap();
+        let mut t = t.distribute(Arc::new(c)).unwrap();
+        let mut obs = StopAt((rank == 1).then_some(2));
+        let limits = RunLimits {
+            max_iterations: Some(6),
+            ..RunLimits::default()
+        };
+        let reason = t.run(&limits, &mut [&mut obs]).unwrap();
+        (reason, t.iteration(), t.theta().to_vec())
+    });
+    for s in &stopped {
+        assert_eq!((s.0, s.1), (StopReason::Requested, 2));
+        assert_eq!(s.2, stopped[0].2);
+    }
+    // One process stops at the same point.
+    let mut t: T = Trainer::new(zoac_config(3), make as fn() -> _, lin()).unwrap();
+    let limits = RunLimits {
+        max_iterations: Some(6),
+        ..RunLimits::default()
+    };
+    assert_eq!(
+        t.run(&limits, &mut [&mut StopAt(Some(2))]).unwrap(),
+        StopReason::Requested
+    );
+    assert_eq!((t.iteration(), t.theta()), (2, stopped[0].2.as_slice()));
 }
