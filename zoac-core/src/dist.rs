@@ -102,11 +102,6 @@ pub fn fingerprint(bytes: impl IntoIterator<Item = u8>) -> u64 {
     })
 }
 
-/// Fingerprint of a slice of floats, bit by bit.
-pub fn fingerprint_f64(xs: &[f64]) -> u64 {
-    fingerprint(xs.iter().flat_map(|x| x.to_bits().to_le_bytes()))
-}
-
 /// Little-endian encoder of the exchanged records.
 pub(crate) struct Enc<'a> {
     buf: &'a mut Vec<u8>,

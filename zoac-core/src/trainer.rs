@@ -738,10 +738,11 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 .chain(self.iteration.to_le_bytes())
                 .chain(self.theta.iter().flat_map(|x| x.to_bits().to_le_bytes())),
         );
-        let mut out = Vec::new();
-        let mut lens = Vec::new();
-        comm.all_gather("start", &fp.to_le_bytes(), &mut out, &mut lens)?;
-        for (q, part) in parts(&out, &lens)?.into_iter().enumerate() {
+        self.comm = comm;
+        self.xbuf.clear();
+        self.xbuf.extend_from_slice(&fp.to_le_bytes());
+        self.exchange("start")?;
+        for (q, part) in parts(&self.xout, &self.xlens)?.into_iter().enumerate() {
             if part != fp.to_le_bytes() {
                 return Err(Error::Distributed(format!(
                     "rank {q} started from a different config, checkpoint or θ than rank {r}"
@@ -752,7 +753,6 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let local = self.local.clone();
         self.workers.retain(|w| local.contains(&w.id));
         self.eval_slots.clear();
-        self.comm = comm;
         Ok(self)
     }
 
@@ -761,7 +761,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         (self.comm.rank(), self.comm.size())
     }
 
-    /// All-gathers this rank's part of an exchange; returns the parts.
+    /// All-gathers `xbuf` from every rank into `xout` / `xlens`, counting the traffic.
     fn exchange(&mut self, what: &'static str) -> Result<()> {
         let t0 = Instant::now();
         self.comm
