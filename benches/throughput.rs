@@ -757,7 +757,11 @@ where
     let critic = MlpCritic::<f32>::new(od, &case.zoac(true).critic, &mut ZRng::seed_from_u64(0))?;
     let flops = critic.flops_per_sample_forward() + 3.0 * critic.flops_per_sample_fit();
     let shapes = critic_shapes(od, 256, case.batch());
-    let critic_s = critic_time(case, od)?;
+    // On a 1-thread pool: the critic is data-parallel over whatever pool it runs in.
+    let critic_s = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()?
+        .install(|| critic_time(case, od).map_err(|e| e.to_string()))?;
     let episodes = record_episodes(case, &factory, policy.clone())?;
     let mut rows = Vec::new();
     for threads in THREADS {

@@ -78,6 +78,7 @@ fn data(rows: usize, d: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
 
 /// Prints one row and returns the fit's GFLOP/s (wall median, on-CPU median).
 fn bench_fit(
+    threads: usize,
     name: &str,
     obs_dim: usize,
     rows: usize,
@@ -89,6 +90,11 @@ fn bench_fit(
         minibatches,
         ..MlpCriticConfig::default()
     };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
     let mut c = MlpCritic::<f32>::new(obs_dim, &cfg, &mut ZRng::seed_from_u64(1)).unwrap();
     let (obs, targets) = data(rows, obs_dim, 2);
     let mut rng = ZRng::seed_from_u64(3);
@@ -106,7 +112,7 @@ fn bench_fit(
     let flv = c.flops_per_sample_forward() * rows as f64 / 1e9;
     let r = rows as f64;
     println!(
-        "{name:<12} {obs_dim:>4} {rows:>6} {epochs:>2} {minibatches:>3} {:>5} | {:>7.2} {:>7.2} {:>7.2} {:>8.0} {:>8.0} {:>6.1} {:>6.1} | {:>7.2} {:>7.2} {:>7.2} {:>8.0} {:>8.0} {:>6.1} {:>6.1}",
+        "{name:<12} {threads:>3} {obs_dim:>4} {rows:>6} {epochs:>2} {minibatches:>3} {:>5} | {:>7.2} {:>7.2} {:>7.2} {:>8.0} {:>8.0} {:>6.1} {:>6.1} | {:>7.2} {:>7.2} {:>7.2} {:>8.0} {:>8.0} {:>6.1} {:>6.1}",
         rows.div_ceil(minibatches),
         f.median * 1e3,
         f.best * 1e3,
@@ -124,6 +130,7 @@ fn bench_fit(
         flv / v.cpu,
     );
     (fl / f.median, fl / f.cpu)
+    })
 }
 
 /// Prints and returns (wall median, on-CPU median) GFLOP/s of `C (m × n) = A (m × k) · B (k × n)`. `a_t` / `b_t` feed A / B
@@ -187,8 +194,9 @@ fn main() {
     println!("  fit/values: wall median, best, on-CPU median (ms); samples/s and GFLOP/s on the");
     println!("  wall median and on the on-CPU median");
     println!(
-        "{:<12} {:>4} {:>6} {:>2} {:>3} {:>5} | {:>7} {:>7} {:>7} {:>8} {:>8} {:>6} {:>6} | {:>7} {:>7} {:>7} {:>8} {:>8} {:>6} {:>6}",
+        "{:<12} {:>3} {:>4} {:>6} {:>2} {:>3} {:>5} | {:>7} {:>7} {:>7} {:>8} {:>8} {:>6} {:>6} | {:>7} {:>7} {:>7} {:>8} {:>8} {:>6} {:>6}",
         "task",
+        "thr",
         "obs",
         "rows",
         "M",
@@ -210,10 +218,15 @@ fn main() {
         "cpu"
     );
     let fits = [
-        bench_fit("Hopper", 11, 1280, 3, 4),
-        bench_fit("HalfCheetah", 17, 1280, 3, 12),
-        bench_fit("Ant", 105, 40960, 1, 28),
+        bench_fit(1, "Hopper", 11, 1280, 3, 4),
+        bench_fit(1, "HalfCheetah", 17, 1280, 3, 12),
+        bench_fit(1, "Ant", 105, 40960, 1, 28),
     ];
+    // The same on a 2-thread pool: fit and values are data-parallel inside the critic
+    // (bit-identical results); the on-CPU column is the calling thread's only.
+    bench_fit(2, "Hopper", 11, 1280, 3, 4);
+    bench_fit(2, "HalfCheetah", 17, 1280, 3, 12);
+    bench_fit(2, "Ant", 105, 40960, 1, 28);
     println!();
     println!(
         "(c) nalgebra gemm (matrixmultiply) at the critic's shapes: median time; GFLOP/s on the median, best and on-CPU median"

@@ -50,9 +50,11 @@ use crate::seed::ZRng;
 use nalgebra::{DMatrixView, DMatrixViewMut, RealField};
 use num_traits::Float;
 use rand::RngExt;
+use rayon::prelude::*;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Largest hidden-layer width accepted by [`MlpCriticConfig::validate`].
 pub const MAX_HIDDEN_WIDTH: usize = 1 << 16;
@@ -268,6 +270,8 @@ struct Scratch<T> {
     grad: Vec<T>,
     /// Row permutation for shuffling.
     perm: Vec<usize>,
+    /// A weight gradient computed in blocks of rows (see `backward`), `max(fan_in · fan_out)`.
+    row_blocks: Vec<T>,
 }
 
 impl<T> Clone for Scratch<T> {
@@ -288,6 +292,7 @@ impl<T> Default for Scratch<T> {
             targets: Vec::new(),
             grad: Vec::new(),
             perm: Vec::new(),
+            row_blocks: Vec::new(),
         }
     }
 }
@@ -329,6 +334,8 @@ impl<T: CriticScalar> Scratch<T> {
         }
         if self.grad.len() != num_params {
             self.grad.resize(num_params, T::zero());
+            let most = layers.iter().map(Layer::w_len).max().unwrap_or(0);
+            self.row_blocks.resize(most, T::zero());
         }
     }
 }
@@ -458,7 +465,101 @@ fn dot<T: CriticScalar>(a: &[T], b: &[T]) -> T {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 
+/// Most blocks a pass is split into (one per pool thread, up to this).
+const MAX_LANES: usize = 16;
+
+/// Fewest columns (samples) or rows per block worth a parallel task.
+const MIN_BLOCK: usize = 16;
+
+/// The block length that splits `dim` into at most one block per thread of the current rayon
+/// pool: every block at least [`MIN_BLOCK`] long and longer than [`SMALL_DIM`] (so no product
+/// switches between `matrixmultiply` and the plain loop), or `dim` itself (one block) when the
+/// pool has one thread or `dim` is too small to split.
+///
+/// Only output rows or columns are ever split, never a product's inner dimension, so every
+/// element is computed by the same code in the same order as without splitting: the result is
+/// bit-identical whatever the thread count (tested).
+fn split_block(dim: usize) -> usize {
+    let lanes = rayon::current_num_threads().min(MAX_LANES);
+    for p in (2..=lanes).rev() {
+        let block = dim.div_ceil(p);
+        let last = dim - block * (dim.div_ceil(block) - 1);
+        if block >= MIN_BLOCK && last > SMALL_DIM {
+            return block;
+        }
+    }
+    dim.max(1)
+}
+
+/// Runs `f` while every other thread of the current rayon pool (up to [`MAX_LANES`] in all)
+/// spins, taking pool work with `rayon::yield_now`, until `f` returns.
+///
+/// The fit and the values pass split every phase (a product, an element-wise pass) over the
+/// pool with `par_blocks`, with short serial stretches between phases. An idle rayon thread
+/// falls asleep within ≈ 20 µs here and takes ≈ 50 µs to wake, so without this the second half
+/// of most phases started late or ran on the calling thread (measured: a 2-thread fit only
+/// 1.1–1.4× faster). The spinning threads burn their cores for the duration of `f`, which is
+/// what they are for. Results do not depend on it.
+fn with_spinning_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    let helpers = rayon::current_num_threads().min(MAX_LANES) - 1;
+    let done = AtomicBool::new(false);
+    if helpers == 0 {
+        return f();
+    }
+    spin_helpers(helpers, &done, f)
+}
+
+fn spin_helpers<R: Send>(k: usize, done: &AtomicBool, f: impl FnOnce() -> R + Send) -> R {
+    if k == 0 {
+        let r = f();
+        done.store(true, Ordering::Release);
+        return r;
+    }
+    rayon::join(
+        || spin_helpers(k - 1, done, f),
+        || {
+            while !done.load(Ordering::Acquire) {
+                if !matches!(rayon::yield_now(), Some(rayon::Yield::Executed)) {
+                    std::hint::spin_loop();
+                }
+            }
+        },
+    )
+    .0
+}
+
+/// Runs `f(first, part)` over `out` cut into parts of `block · stride` elements (`first`: the
+/// index of the part's first block unit, e.g. column), in parallel on the current rayon pool
+/// when there is more than one part.
+fn par_blocks<A: Send>(
+    out: &mut [A],
+    stride: usize,
+    block: usize,
+    f: impl Fn(usize, &mut [A]) -> Result<()> + Sync,
+) -> Result<()> {
+    let len = block * stride;
+    if len == 0 || len >= out.len() {
+        return f(0, out);
+    }
+    out.par_chunks_mut(len)
+        .enumerate()
+        .try_for_each(|(b, part)| f(b * block, part))
+}
+
+/// The index of the first non-finite entry of `v`, scanned in blocks of `block` on the pool.
+fn first_non_finite<T: CriticScalar>(v: &[T], block: usize) -> Option<usize> {
+    let b = v
+        .par_chunks(block.max(1))
+        .position_first(|c| c.iter().any(|p| !Float::is_finite(*p)))?;
+    let start = b * block.max(1);
+    v.get(start..)?
+        .iter()
+        .position(|p| !Float::is_finite(*p))
+        .map(|i| start + i)
+}
+
 /// Forward pass over the first `n` columns of `x`; fills the hidden activations and `out`.
+/// Split by columns over the current rayon pool.
 fn forward<T: CriticScalar>(
     layers: &[Layer],
     params: &[T],
@@ -470,49 +571,59 @@ fn forward<T: CriticScalar>(
     let Some((last, hidden)) = layers.split_last() else {
         return Err(scratch_error(1, 0));
     };
+    let cb = split_block(n);
     for (l, layer) in hidden.iter().enumerate() {
+        let (fi, fo) = (layer.fan_in, layer.fan_out);
         let (done, rest) = acts.split_at_mut(l);
         let a_in = match done.last() {
-            Some(a) => sub(a, 0, layer.fan_in * n)?,
-            None => sub(x, 0, layer.fan_in * n)?,
+            Some(a) => sub(a, 0, fi * n)?,
+            None => sub(x, 0, fi * n)?,
         };
         let a_out = sub_mut(
             rest.first_mut().ok_or_else(|| scratch_error(l + 1, l))?,
             0,
-            layer.fan_out * n,
+            fo * n,
         )?;
         let w = sub(params, layer.w, layer.w_len())?;
-        let b = sub(params, layer.w + layer.w_len(), layer.fan_out)?;
-        matmul(
-            a_out,
-            Op::col_major(w, layer.fan_out, layer.fan_in),
-            Op::col_major(a_in, layer.fan_in, n),
-        )?;
-        for col in a_out.chunks_exact_mut(layer.fan_out) {
-            for (z, &bi) in col.iter_mut().zip(b) {
-                *z = (*z + bi).tanh_act();
+        let b = sub(params, layer.w + layer.w_len(), fo)?;
+        par_blocks(a_out, fo, cb, |c0, part| {
+            let nb = part.len() / fo;
+            matmul(
+                part,
+                Op::col_major(w, fo, fi),
+                Op::col_major(sub(a_in, c0 * fi, nb * fi)?, fi, nb),
+            )?;
+            for col in part.chunks_exact_mut(fo) {
+                for (z, &bi) in col.iter_mut().zip(b) {
+                    *z = (*z + bi).tanh_act();
+                }
             }
-        }
+            Ok(())
+        })?;
     }
+    let fi = last.fan_in;
     let a_in = match acts.get(hidden.len().wrapping_sub(1)) {
-        Some(a) if !hidden.is_empty() => sub(a, 0, last.fan_in * n)?,
-        _ => sub(x, 0, last.fan_in * n)?,
+        Some(a) if !hidden.is_empty() => sub(a, 0, fi * n)?,
+        _ => sub(x, 0, fi * n)?,
     };
-    let w = sub(params, last.w, last.fan_in)?;
+    let w = sub(params, last.w, fi)?;
     let b = *params
-        .get(last.w + last.fan_in)
-        .ok_or_else(|| scratch_error(last.w + last.fan_in + 1, params.len()))?;
-    for (o, col) in sub_mut(out, 0, n)?
-        .iter_mut()
-        .zip(a_in.chunks_exact(last.fan_in))
-    {
-        *o = dot(w, col) + b;
-    }
-    Ok(())
+        .get(last.w + fi)
+        .ok_or_else(|| scratch_error(last.w + fi + 1, params.len()))?;
+    par_blocks(sub_mut(out, 0, n)?, 1, cb, |c0, part| {
+        let cols = sub(a_in, c0 * fi, part.len() * fi)?;
+        for (o, col) in part.iter_mut().zip(cols.chunks_exact(fi)) {
+            *o = dot(w, col) + b;
+        }
+        Ok(())
+    })
 }
 
 /// Backward pass for the first `n` columns, given `∂loss/∂V` in `delta[0][..n]`: writes the
-/// full parameter gradient into `grad`. Overwrites both `delta` buffers.
+/// full parameter gradient into `grad`. Overwrites both `delta` buffers. Split over the current
+/// rayon pool by output rows or columns; every gradient element is still summed over the
+/// samples in order.
+#[allow(clippy::too_many_arguments)] // the scratch buffers it fills, each borrowed separately
 fn backward<T: CriticScalar>(
     layers: &[Layer],
     params: &[T],
@@ -520,6 +631,7 @@ fn backward<T: CriticScalar>(
     acts: &[Vec<T>],
     delta: &mut [Vec<T>; 2],
     grad: &mut [T],
+    row_blocks: &mut [T],
     n: usize,
 ) -> Result<()> {
     let Some((last, hidden)) = layers.split_last() else {
@@ -537,19 +649,27 @@ fn backward<T: CriticScalar>(
             )
         }
     };
+    let cb = split_block(n);
     let [d_cur, d_next] = delta;
     // Output layer: V = w·a + b.
     {
-        let a_in = input_of(hidden.len(), last.fan_in * n)?;
+        let fi = last.fan_in;
+        let a_in = input_of(hidden.len(), fi * n)?;
         let dv = sub(d_cur, 0, n)?;
         let block = sub_mut(grad, last.w, last.len())?;
-        let (gw, gb) = block.split_at_mut(last.fan_in);
-        gw.iter_mut().for_each(|g| *g = T::zero());
-        let mut db = T::zero();
-        for (&d, col) in dv.iter().zip(a_in.chunks_exact(last.fan_in)) {
-            for (g, &a) in gw.iter_mut().zip(col) {
-                *g += d * a;
+        let (gw, gb) = block.split_at_mut(fi);
+        // ∂w_i = Σ_j dV_j a_ij, split by i.
+        par_blocks(gw, 1, split_block(fi), |i0, part| {
+            part.iter_mut().for_each(|g| *g = T::zero());
+            for (&d, col) in dv.iter().zip(a_in.chunks_exact(fi)) {
+                for (g, &a) in part.iter_mut().zip(col.iter().skip(i0)) {
+                    *g += d * a;
+                }
             }
+            Ok(())
+        })?;
+        let mut db = T::zero();
+        for &d in dv {
             db += d;
         }
         if let Some(g) = gb.first_mut() {
@@ -557,17 +677,21 @@ fn backward<T: CriticScalar>(
         }
         if !hidden.is_empty() {
             // δ for the last hidden layer: w dV ⊙ (1 − a²).
-            let w = sub(params, last.w, last.fan_in)?;
-            let dn = sub_mut(d_next, 0, last.fan_in * n)?;
-            for ((dcol, acol), &d) in dn
-                .chunks_exact_mut(last.fan_in)
-                .zip(a_in.chunks_exact(last.fan_in))
-                .zip(dv)
-            {
-                for ((o, &a), &wi) in dcol.iter_mut().zip(acol).zip(w) {
-                    *o = wi * d * (T::one() - a * a);
+            let w = sub(params, last.w, fi)?;
+            par_blocks(sub_mut(d_next, 0, fi * n)?, fi, cb, |c0, part| {
+                let nb = part.len() / fi;
+                let acols = sub(a_in, c0 * fi, nb * fi)?;
+                for ((dcol, acol), &d) in part
+                    .chunks_exact_mut(fi)
+                    .zip(acols.chunks_exact(fi))
+                    .zip(sub(dv, c0, nb)?)
+                {
+                    for ((o, &a), &wi) in dcol.iter_mut().zip(acol).zip(w) {
+                        *o = wi * d * (T::one() - a * a);
+                    }
                 }
-            }
+                Ok(())
+            })?;
             std::mem::swap(d_cur, d_next);
         }
     }
@@ -578,22 +702,66 @@ fn backward<T: CriticScalar>(
         let d = sub(d_cur, 0, fo * n)?;
         let block = sub_mut(grad, layer.w, layer.len())?;
         let (gw, gb) = block.split_at_mut(layer.w_len());
-        // ∂W = δ Aᵀ, with Aᵀ a strided view of the fan_in × n activations.
-        matmul(gw, Op::col_major(d, fo, n), Op::col_major(a_in, fi, n).t())?;
-        gb.iter_mut().for_each(|g| *g = T::zero());
-        for col in d.chunks_exact(fo) {
-            for (g, &di) in gb.iter_mut().zip(col) {
-                *g += di;
+        // ∂W = δ Aᵀ (Aᵀ a strided view of the fan_in × n activations), split by columns of ∂W;
+        // with too few columns (a thin first layer) by rows instead, each row block computed
+        // into `row_blocks` and copied into place.
+        let (cols_block, rows_block) = (split_block(fi), split_block(fo));
+        if cols_block < fi || rows_block == fo {
+            par_blocks(gw, fo, cols_block, |j0, part| {
+                let nj = part.len() / fo;
+                let at = Op {
+                    data: a_in.get(j0..).unwrap_or(&[]),
+                    rows: n,
+                    cols: nj,
+                    rs: fi,
+                    cs: 1,
+                };
+                matmul(part, Op::col_major(d, fo, n), at)
+            })?;
+        } else {
+            let blocks = sub_mut(row_blocks, 0, fo * fi)?;
+            par_blocks(blocks, fi, rows_block, |i0, part| {
+                let mi = part.len() / fi;
+                let rows = Op {
+                    data: d.get(i0..).unwrap_or(&[]),
+                    rows: mi,
+                    cols: n,
+                    rs: 1,
+                    cs: fo,
+                };
+                matmul(part, rows, Op::col_major(a_in, fi, n).t())
+            })?;
+            for (b, part) in blocks.chunks(rows_block * fi).enumerate() {
+                let (i0, mi) = (b * rows_block, part.len() / fi);
+                for (j, src) in part.chunks_exact(mi).enumerate() {
+                    sub_mut(gw, j * fo + i0, mi)?.copy_from_slice(src);
+                }
             }
         }
+        par_blocks(gb, 1, split_block(fo), |i0, part| {
+            part.iter_mut().for_each(|g| *g = T::zero());
+            for col in d.chunks_exact(fo) {
+                for (g, &di) in part.iter_mut().zip(col.iter().skip(i0)) {
+                    *g += di;
+                }
+            }
+            Ok(())
+        })?;
         if l > 0 {
             let w = sub(params, layer.w, layer.w_len())?;
-            let dn = sub_mut(d_next, 0, fi * n)?;
-            // Wᵀ δ, with Wᵀ a strided view of the fan_out × fan_in weights.
-            matmul(dn, Op::col_major(w, fo, fi).t(), Op::col_major(d, fo, n))?;
-            for (o, &a) in dn.iter_mut().zip(a_in) {
-                *o *= T::one() - a * a;
-            }
+            // Wᵀ δ (Wᵀ a strided view of the fan_out × fan_in weights), then ⊙ (1 − a²).
+            par_blocks(sub_mut(d_next, 0, fi * n)?, fi, cb, |c0, part| {
+                let nb = part.len() / fi;
+                matmul(
+                    part,
+                    Op::col_major(w, fo, fi).t(),
+                    Op::col_major(sub(d, c0 * fo, nb * fo)?, fo, nb),
+                )?;
+                for (o, &a) in part.iter_mut().zip(sub(a_in, c0 * fi, nb * fi)?) {
+                    *o *= T::one() - a * a;
+                }
+                Ok(())
+            })?;
             std::mem::swap(d_cur, d_next);
         }
     }
@@ -772,6 +940,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             delta,
             targets: tb,
             grad,
+            row_blocks,
             ..
         } = &mut self.scratch;
         let xs = sub_mut(x, 0, d * n)?;
@@ -806,7 +975,16 @@ impl<T: CriticScalar> MlpCritic<T> {
                 value: loss,
             });
         }
-        backward(&self.layers, &self.params, x, acts, delta, grad, n)?;
+        backward(
+            &self.layers,
+            &self.params,
+            x,
+            acts,
+            delta,
+            grad,
+            row_blocks,
+            n,
+        )?;
         Ok(loss)
     }
 }
@@ -826,27 +1004,30 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         let Scratch {
             x, acts, out: v, ..
         } = &mut self.scratch;
-        let mut base = 0;
-        for (oc, outc) in obs.chunks(chunk * d.max(1)).zip(out.chunks_mut(chunk)) {
-            let n = outc.len();
-            for (xi, &o) in sub_mut(x, 0, d * n)?.iter_mut().zip(oc) {
-                *xi = T::of_f64(o);
-            }
-            forward(&self.layers, &self.params, x, acts, v, n)?;
-            for (k, (o, &vi)) in outc.iter_mut().zip(sub(v, 0, n)?).enumerate() {
-                let value = vi.as_f64();
-                if !value.is_finite() {
-                    return Err(Error::NonFinite {
-                        what: "critic value",
-                        index: base + k,
-                        value,
-                    });
+        let (layers, params) = (&self.layers, &self.params);
+        with_spinning_pool(|| {
+            let mut base = 0;
+            for (oc, outc) in obs.chunks(chunk * d.max(1)).zip(out.chunks_mut(chunk)) {
+                let n = outc.len();
+                for (xi, &o) in sub_mut(x, 0, d * n)?.iter_mut().zip(oc) {
+                    *xi = T::of_f64(o);
                 }
-                *o = value;
+                forward(layers, params, x, acts, v, n)?;
+                for (k, (o, &vi)) in outc.iter_mut().zip(sub(v, 0, n)?).enumerate() {
+                    let value = vi.as_f64();
+                    if !value.is_finite() {
+                        return Err(Error::NonFinite {
+                            what: "critic value",
+                            index: base + k,
+                            value,
+                        });
+                    }
+                    *o = value;
+                }
+                base += n;
             }
-            base += n;
-        }
-        Ok(())
+            Ok(())
+        })
     }
 
     fn fit(&mut self, obs: &[f64], targets: &[f64], rng: &mut ZRng) -> Result<FitReport> {
@@ -862,7 +1043,7 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         let mut perm = std::mem::take(&mut self.scratch.perm);
         perm.clear();
         perm.extend(0..rows);
-        let result = self.fit_epochs(obs, targets, rng, &mut perm, batch);
+        let result = with_spinning_pool(|| self.fit_epochs(obs, targets, rng, &mut perm, batch));
         self.scratch.perm = perm;
         result
     }
@@ -889,8 +1070,10 @@ impl<T: CriticScalar> MlpCritic<T> {
             let mut count = 0usize;
             for idx in perm.chunks(batch) {
                 let loss = self.minibatch_grad(obs, targets, idx)?;
-                self.adam.step(&mut self.params, &self.scratch.grad)?;
-                if let Some(index) = self.params.iter().position(|p| !Float::is_finite(*p)) {
+                let block = split_block(self.params.len());
+                self.adam
+                    .step_par(&mut self.params, &self.scratch.grad, block)?;
+                if let Some(index) = first_non_finite(&self.params, block) {
                     let value = self.params.get(index).map_or(f64::NAN, |p| p.as_f64());
                     return Err(Error::NonFinite {
                         what: "critic weights",
@@ -1524,5 +1707,56 @@ mod tests {
         let prod = 2.0 * (11.0 * 256.0 + 256.0 * 256.0 + 256.0);
         assert_eq!(c.flops_per_sample_forward(), prod + 256.0 + 256.0 + 1.0);
         assert_eq!(c.flops_per_sample_fit(), 3.0 * prod - 2.0 * 11.0 * 256.0);
+    }
+
+    /// Fits and values on pools of 1, 2 and 3 threads: the data-parallel passes split only
+    /// output rows and columns, so weights, optimizer state, losses and values are
+    /// bit-identical. Shapes: the paper's Hopper (minibatch 320) and HalfCheetah (107) critics,
+    /// uneven splits, thin first layers and an f64 critic.
+    fn same_on_every_thread_count<T: CriticScalar>(
+        d: usize,
+        hidden: Vec<usize>,
+        rows: usize,
+        l: usize,
+    ) {
+        let (obs, targets) = data(rows, d, 3);
+        let cfg = MlpCriticConfig {
+            hidden,
+            minibatches: l,
+            ..MlpCriticConfig::default()
+        };
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut c = MlpCritic::<T>::new(d, &cfg, &mut rng(4)).unwrap();
+                let mut r = rng(5);
+                let mut losses = Vec::new();
+                for _ in 0..2 {
+                    losses.push(c.fit(&obs, &targets, &mut r).unwrap().loss);
+                }
+                let mut v = vec![0.0; rows];
+                c.values(&obs, &mut v).unwrap();
+                (c, losses, v)
+            })
+        };
+        let one = run(1);
+        for threads in [2, 3] {
+            let other = run(threads);
+            assert!(one.0 == other.0, "weights differ on {threads} threads");
+            assert_eq!(one.1, other.1, "losses differ on {threads} threads");
+            assert_eq!(one.2, other.2, "values differ on {threads} threads");
+        }
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        same_on_every_thread_count::<f32>(11, vec![256, 256], 1280, 4);
+        same_on_every_thread_count::<f32>(17, vec![256, 256], 1279, 12);
+        same_on_every_thread_count::<f32>(3, vec![40, 9], 333, 5);
+        same_on_every_thread_count::<f32>(105, vec![64, 70, 33], 700, 3);
+        same_on_every_thread_count::<f64>(11, vec![64, 64], 500, 4);
     }
 }

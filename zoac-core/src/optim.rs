@@ -194,40 +194,109 @@ impl<T: Float> Adam<T> {
     /// [`Error::NonFinite`] with `what = "gradient"` if any gradient entry is NaN or infinite.
     /// On error neither the parameters nor the optimizer state change.
     pub fn step(&mut self, params: &mut [T], grad: &[T]) -> Result<()> {
+        let k = self.begin_step(params, grad)?;
+        k.apply(params, grad, &mut self.m, &mut self.v);
+        Ok(())
+    }
+
+    /// [`step`](Self::step) with the element-wise update split into blocks of `block`
+    /// parameters run on the current rayon pool. Every element gets the same arithmetic, so
+    /// the result is bit-identical to `step` whatever the block size or thread count.
+    ///
+    /// # Errors
+    /// As [`step`](Self::step).
+    pub fn step_par(&mut self, params: &mut [T], grad: &[T], block: usize) -> Result<()>
+    where
+        T: Send + Sync,
+    {
+        use rayon::prelude::*;
+        let block = block.max(1);
+        if block >= params.len() {
+            return self.step(params, grad);
+        }
+        if let Some(index) = grad
+            .par_chunks(block)
+            .position_first(|c| c.iter().any(|g| !g.is_finite()))
+        {
+            // Re-scan that block serially for the exact index (and its error).
+            let start = index * block;
+            let end = (start + block).min(grad.len());
+            check_finite_grad(grad.get(start..end).unwrap_or(&[]), start)?;
+        }
+        let k = self.begin_step_unchecked(params, grad)?;
+        params
+            .par_chunks_mut(block)
+            .zip(grad.par_chunks(block))
+            .zip(self.m.par_chunks_mut(block))
+            .zip(self.v.par_chunks_mut(block))
+            .for_each(|(((p, g), m), v)| k.apply(p, g, m, v));
+        Ok(())
+    }
+
+    /// Checks the lengths and the gradient, counts the step and returns its constants.
+    fn begin_step(&mut self, params: &[T], grad: &[T]) -> Result<AdamKernel<T>> {
         check_len("params", self.m.len(), params.len())?;
         check_len("gradient", self.m.len(), grad.len())?;
-        if let Some(index) = grad.iter().position(|g| !g.is_finite()) {
-            let value = grad.get(index).and_then(|g| g.to_f64()).unwrap_or(f64::NAN);
-            return Err(Error::NonFinite {
-                what: "gradient",
-                index,
-                value,
-            });
-        }
+        check_finite_grad(grad, 0)?;
+        self.begin_step_unchecked(params, grad)
+    }
+
+    /// As `begin_step` with the gradient already checked for non-finite entries.
+    fn begin_step_unchecked(&mut self, params: &[T], grad: &[T]) -> Result<AdamKernel<T>> {
+        check_len("params", self.m.len(), params.len())?;
+        check_len("gradient", self.m.len(), grad.len())?;
         self.t = self.t.saturating_add(1);
         let c = &self.config;
         // Bias corrections in f64, then the per-step constants in T.
         let t = self.t as f64;
         let bc1 = 1.0 - c.beta1.powf(t);
         let bc2 = 1.0 - c.beta2.powf(t);
-        let step_size: T = cast(c.lr / bc1);
-        let inv_sqrt_bc2: T = cast(1.0 / bc2.sqrt());
-        let b1: T = cast(c.beta1);
-        let b2: T = cast(c.beta2);
-        let one_m_b1: T = cast(1.0 - c.beta1);
-        let one_m_b2: T = cast(1.0 - c.beta2);
-        let eps: T = cast(c.eps);
-        for (((p, &g), m), v) in params
-            .iter_mut()
-            .zip(grad)
-            .zip(self.m.iter_mut())
-            .zip(self.v.iter_mut())
-        {
-            *m = b1 * *m + one_m_b1 * g;
-            *v = b2 * *v + one_m_b2 * g * g;
-            *p = *p - step_size * *m / (v.sqrt() * inv_sqrt_bc2 + eps);
+        Ok(AdamKernel {
+            step_size: cast(c.lr / bc1),
+            inv_sqrt_bc2: cast(1.0 / bc2.sqrt()),
+            b1: cast(c.beta1),
+            b2: cast(c.beta2),
+            one_m_b1: cast(1.0 - c.beta1),
+            one_m_b2: cast(1.0 - c.beta2),
+            eps: cast(c.eps),
+        })
+    }
+}
+
+/// [`Error::NonFinite`] naming the first non-finite entry of `grad` (`offset` added to its index).
+fn check_finite_grad<T: Float>(grad: &[T], offset: usize) -> Result<()> {
+    if let Some(index) = grad.iter().position(|g| !g.is_finite()) {
+        let value = grad.get(index).and_then(|g| g.to_f64()).unwrap_or(f64::NAN);
+        return Err(Error::NonFinite {
+            what: "gradient",
+            index: offset + index,
+            value,
+        });
+    }
+    Ok(())
+}
+
+/// The constants of one Adam step, applied element-wise.
+#[derive(Clone, Copy)]
+struct AdamKernel<T> {
+    step_size: T,
+    inv_sqrt_bc2: T,
+    b1: T,
+    b2: T,
+    one_m_b1: T,
+    one_m_b2: T,
+    eps: T,
+}
+
+impl<T: Float> AdamKernel<T> {
+    #[inline]
+    fn apply(&self, params: &mut [T], grad: &[T], m: &mut [T], v: &mut [T]) {
+        let k = *self;
+        for (((p, &g), m), v) in params.iter_mut().zip(grad).zip(m).zip(v) {
+            *m = k.b1 * *m + k.one_m_b1 * g;
+            *v = k.b2 * *v + k.one_m_b2 * g * g;
+            *p = *p - k.step_size * *m / (v.sqrt() * k.inv_sqrt_bc2 + k.eps);
         }
-        Ok(())
     }
 }
 

@@ -7,9 +7,9 @@
 //!    noise index;
 //! 2. **critic values** `V_w(s)` of every visited state, with the critic *before* its update;
 //! 3. **segment advantages** (Eq. 15) and **value targets** (Eq. 13);
-//! 4. **critic fit** (Eq. 14, first order, `M` epochs of `L` minibatches); it does not
-//!    depend on the next iteration's rollouts, so it runs alongside them (`rayon::join`),
-//!    with the same result as running it here;
+//! 4. **critic fit** (Eq. 14, first order, `M` epochs of `L` minibatches), data-parallel
+//!    inside the critic; it is deferred to the start of the next iteration (or to
+//!    [`Trainer::flush`]), which gives the same result as running it here;
 //! 5. **actor step** along Eq. 16, `(1 / nHσ) Σ Â ε` (zeroth order, Adam);
 //! 6. **observation statistics** merged from all workers, frozen for the next iteration;
 //! 7. **evaluation** (noise off) every `eval_every` iterations, and the report.
@@ -992,26 +992,22 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             store_obs,
         };
         let segments = z.segments;
-        // The critic fit on the previous iteration's data does not depend on these rollouts
-        // (they need only the new θ), so the two run side by side; the result is the same as
-        // fitting at the end of the previous iteration.
-        let (critic, fit_obs, fit_targets, seed) = (
-            &mut self.critic,
-            &self.fit_obs,
-            &self.fit_targets,
-            self.config.seed,
-        );
-        let pending = self.pending_fit.take();
-        let (fit, res) = rayon::join(
-            || match (pending, critic.as_mut()) {
-                (Some(it), Some(c)) => {
-                    let mut rng = rng_for(seed, Stream::Critic, it, 0, 0);
-                    c.fit(fit_obs, fit_targets, &mut rng).map(|r| Some(r.loss))
-                }
-                _ => Ok(None),
-            },
-            || Self::rollouts(&mut self.workers, &ctx, &|_| segments),
-        );
+        // The critic fit on the previous iteration's data (deferred so a checkpoint can hold
+        // it, see `pending_fit`) runs first, data-parallel over the pool inside the critic;
+        // then the rollouts, one task per worker. Overlapping the two (`rayon::join`) was
+        // measured slower: the fit is one coarse task next to n equally coarse rollouts.
+        let fit = match (self.pending_fit.take(), self.critic.as_mut()) {
+            (Some(it), Some(c)) => {
+                let mut rng = rng_for(self.config.seed, Stream::Critic, it, 0, 0);
+                c.fit(&self.fit_obs, &self.fit_targets, &mut rng)
+                    .map(|r| Some(r.loss))
+            }
+            _ => Ok(None),
+        };
+        let res = match fit {
+            Ok(_) => Self::rollouts(&mut self.workers, &ctx, &|_| segments),
+            Err(_) => Ok(()),
+        };
         self.theta = theta;
         res?;
         let critic_loss = fit?.or(self.flushed_loss.take());

@@ -1,6 +1,7 @@
 //! `MlpCritic::values` and `MlpCritic::fit` must not allocate once their scratch has grown to
-//! the batch size: checked with a counting global allocator (per thread, so tests running in
-//! parallel do not disturb it).
+//! the batch size: checked with a counting global allocator (counting on every thread, since
+//! the critic's passes run on the rayon pool; this binary has a single test so nothing else
+//! allocates meanwhile), on a 1-thread and a 2-thread pool.
 //!
 //! The one allocation left is inside `matrixmultiply` (behind nalgebra's `gemm`): it allocates
 //! its packing buffer once per product. The test counts those products exactly, so any
@@ -9,20 +10,18 @@
 
 use rand::{RngExt, SeedableRng};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use zoac_core::seed::ZRng;
 use zoac_core::{Critic, MlpCritic, MlpCriticConfig};
 
 struct Counting;
 
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
 // SAFETY: forwards every call to the system allocator; only counts on the side.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -31,7 +30,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -41,7 +40,7 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn allocations() -> usize {
-    ALLOCS.with(Cell::get)
+    ALLOCS.load(Ordering::SeqCst)
 }
 
 fn data(rows: usize, d: usize) -> (Vec<f64>, Vec<f64>) {
@@ -53,7 +52,8 @@ fn data(rows: usize, d: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// Runs fits and values after a warm-up and returns the allocations they made.
 /// `mm_per_step` / `mm_per_chunk`: products that go through matrixmultiply (all dims > 5) per
-/// minibatch step and per `values` chunk (of at most 512 rows).
+/// minibatch step and per `values` chunk (of at most 512 rows); on several threads a product
+/// split into parts is one product per part.
 fn check<T: zoac_core::mlp_critic::CriticScalar>(
     obs_dim: usize,
     hidden: Vec<usize>,
@@ -96,12 +96,29 @@ fn check<T: zoac_core::mlp_critic::CriticScalar>(
     );
 }
 
+fn on_pool(threads: usize, f: impl FnOnce() + Send) {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f);
+}
+
 #[test]
 fn fit_and_values_do_not_allocate_after_warm_up() {
-    // The paper's critic: per step the two forward products, ∂W for both hidden layers and
-    // Wᵀδ into the first one; per values chunk the two forward products.
-    check::<f32>(11, vec![256, 256], 5, 2);
-    // Thin layers (every product through the plain loop): nothing at all. f64 too.
-    check::<f64>(3, vec![4, 5], 0, 0);
-    check::<f32>(2, vec![], 0, 0);
+    on_pool(1, || {
+        // The paper's critic: per step the two forward products, ∂W for both hidden layers
+        // and Wᵀδ into the first one; per values chunk the two forward products.
+        check::<f32>(11, vec![256, 256], 5, 2);
+        // Thin layers (every product through the plain loop): nothing at all. f64 too.
+        check::<f64>(3, vec![4, 5], 0, 0);
+        check::<f32>(2, vec![], 0, 0);
+    });
+    on_pool(2, || {
+        // Every product split in two: both forward products and Wᵀδ by samples, ∂W of the
+        // second layer by its 256 input columns, ∂W of the first (11 inputs) by its rows.
+        check::<f32>(11, vec![256, 256], 2 + 2 + 2 + 2 + 2, 4);
+        check::<f64>(3, vec![4, 5], 0, 0);
+        check::<f32>(2, vec![], 0, 0);
+    });
 }
