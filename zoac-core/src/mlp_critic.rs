@@ -999,16 +999,27 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         let rows = out.len();
         check_len("obs", rows.saturating_mul(d), obs.len())?;
         check_finite("observation", obs)?;
+        // Chunks of VALUES_CHUNK rows; a remainder of at most SMALL_DIM rows joins the chunk
+        // before it, since a product that thin takes the plain loop, whose sums round
+        // differently: a state's value then does not depend on how many rows came with it
+        // (given more than SMALL_DIM in all).
         let chunk = VALUES_CHUNK;
-        self.ensure_scratch(rows.min(chunk))?;
+        self.ensure_scratch(rows.min(chunk + SMALL_DIM))?;
         let Scratch {
             x, acts, out: v, ..
         } = &mut self.scratch;
         let (layers, params) = (&self.layers, &self.params);
         with_spinning_pool(|| {
             let mut base = 0;
-            for (oc, outc) in obs.chunks(chunk * d.max(1)).zip(out.chunks_mut(chunk)) {
-                let n = outc.len();
+            while base < rows {
+                let left = rows - base;
+                let n = if left <= chunk + SMALL_DIM {
+                    left
+                } else {
+                    chunk
+                };
+                let oc = sub(obs, base * d, n * d)?;
+                let outc = sub_mut(out, base, n)?;
                 for (xi, &o) in sub_mut(x, 0, d * n)?.iter_mut().zip(oc) {
                     *xi = T::of_f64(o);
                 }
@@ -1758,5 +1769,29 @@ mod tests {
         same_on_every_thread_count::<f32>(3, vec![40, 9], 333, 5);
         same_on_every_thread_count::<f32>(105, vec![64, 70, 33], 700, 3);
         same_on_every_thread_count::<f64>(11, vec![64, 64], 500, 4);
+    }
+
+    #[test]
+    fn a_value_does_not_depend_on_its_batch() {
+        // 2 · 512 + 5 rows: the 5-row remainder joins the last chunk instead of taking the
+        // thin-product loop, so one call equals calls on pieces (each over SMALL_DIM rows).
+        let rows = 2 * VALUES_CHUNK + SMALL_DIM;
+        let (obs, _) = data(rows, 11, 26);
+        let mut c = MlpCritic::<f32>::new(11, &MlpCriticConfig::default(), &mut rng(27)).unwrap();
+        let mut all = vec![0.0; rows];
+        c.values(&obs, &mut all).unwrap();
+        let mut start = 0;
+        for len in [300, 6, 300, rows - 606] {
+            let mut part = vec![0.0; len];
+            c.values(&obs[11 * start..11 * (start + len)], &mut part)
+                .unwrap();
+            assert_eq!(
+                part,
+                all[start..start + len],
+                "rows {start}..{}",
+                start + len
+            );
+            start += len;
+        }
     }
 }

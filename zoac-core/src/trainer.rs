@@ -5,7 +5,8 @@
 //! 1. **rollouts**: `n` workers (rayon), each with its own task instance, run `H` segments of
 //!    `N` steps with `θ + σε_{i,j}` (timestep-wise perturbation), tagging each segment with its
 //!    noise index;
-//! 2. **critic values** `V_w(s)` of every visited state, with the critic *before* its update;
+//! 2. **critic values** `V_w(s)` of every visited state (one pass over all workers' states), with
+//!    the critic *before* its update;
 //! 3. **segment advantages** (Eq. 15) and **value targets** (Eq. 13);
 //! 4. **critic fit** (Eq. 14, first order, `M` epochs of `L` minibatches), data-parallel
 //!    inside the critic; it is deferred to the start of the next iteration (or to
@@ -345,6 +346,10 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     step_dir: Vec<f64>,
     fit_obs: Vec<f64>,
     fit_targets: Vec<f64>,
+    /// Scratch: every worker's stored observations, and their critic values, in worker order
+    /// (one `values` call per iteration, so the critic splits one big pass over the pool).
+    value_obs: Vec<f64>,
+    value_out: Vec<f64>,
     /// `fit_obs` / `fit_targets` hold data of iteration `pending_fit` that the critic has not
     /// been fitted to yet (the fit overlaps the next iteration's rollouts).
     pending_fit: Option<u64>,
@@ -512,6 +517,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             step_dir: vec![0.0; d],
             fit_obs: Vec::new(),
             fit_targets: Vec::new(),
+            value_obs: Vec::new(),
+            value_out: Vec::new(),
             pending_fit: None,
             flushed_loss: None,
             config,
@@ -1025,13 +1032,28 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         self.seg_weight.clear();
         self.fit_obs.clear();
         self.fit_targets.clear();
+        let rows_of =
+            |w: &Worker<F::Env, P>| w.steps() + w.boot_steps.len() + usize::from(w.tail_boot);
+        if let Some(critic) = self.critic.as_mut() {
+            self.value_obs.clear();
+            for w in &self.workers {
+                self.value_obs.extend_from_slice(&w.obs[..rows_of(w) * od]);
+            }
+            self.value_out.clear();
+            self.value_out.resize(self.value_obs.len() / od.max(1), 0.0);
+            critic.values(&self.value_obs, &mut self.value_out)?;
+        }
+        let mut first_row = 0usize;
         for w in &mut self.workers {
             let steps = w.steps();
-            let rows = steps + w.boot_steps.len() + usize::from(w.tail_boot);
+            let rows = rows_of(w);
             w.values.clear();
-            w.values.resize(rows, 0.0);
-            if let Some(critic) = self.critic.as_mut() {
-                critic.values(&w.obs[..rows * od], &mut w.values)?;
+            if self.critic.is_some() {
+                w.values
+                    .extend_from_slice(&self.value_out[first_row..first_row + rows]);
+                first_row += rows;
+            } else {
+                w.values.resize(rows, 0.0);
             }
             w.next_values.clear();
             w.next_values.resize(steps, 0.0);
