@@ -550,7 +550,7 @@ fn par_blocks<A: Send>(
 fn first_non_finite<T: CriticScalar>(v: &[T], block: usize) -> Option<usize> {
     let b = v
         .par_chunks(block.max(1))
-        .position_first(|c| c.iter().any(|p| !Float::is_finite(*p)))?;
+        .position_first(|c| !crate::error::all_finite(c))?;
     let start = b * block.max(1);
     v.get(start..)?
         .iter()

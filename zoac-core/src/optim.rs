@@ -216,7 +216,7 @@ impl<T: Float> Adam<T> {
         }
         if let Some(index) = grad
             .par_chunks(block)
-            .position_first(|c| c.iter().any(|g| !g.is_finite()))
+            .position_first(|c| !crate::error::all_finite(c))
         {
             // Re-scan that block serially for the exact index (and its error).
             let start = index * block;
@@ -265,6 +265,9 @@ impl<T: Float> Adam<T> {
 
 /// [`Error::NonFinite`] naming the first non-finite entry of `grad` (`offset` added to its index).
 fn check_finite_grad<T: Float>(grad: &[T], offset: usize) -> Result<()> {
+    if crate::error::all_finite(grad) {
+        return Ok(());
+    }
     if let Some(index) = grad.iter().position(|g| !g.is_finite()) {
         let value = grad.get(index).and_then(|g| g.to_f64()).unwrap_or(f64::NAN);
         return Err(Error::NonFinite {
