@@ -23,6 +23,7 @@
 //!    minus the unneeded input-layer `Wᵀδ`);
 //! 4. **end-to-end**: `zoac_core::Trainer` (`eval_every = 0`), 3 warm-up iterations, then 3
 //!    blocks of 20 iterations; env steps/s of the median block;
+//!    every measurement of 1–4 is repeated in 3 interleaved rounds and the median taken;
 //! 5. the limit `1 / (1/raw + F/G)`, the ratio end-to-end / limit, and the 2-thread / 1-thread
 //!    ratio.
 //!
@@ -744,6 +745,19 @@ where
     }
 }
 
+/// Rounds of each measurement per case and thread count (see `run_case_with`).
+const ROUNDS: usize = 3;
+
+/// Every round's figures of one case and thread count.
+#[derive(Default)]
+struct Rounds {
+    raw: Vec<(f64, f64)>,
+    raw_random: Vec<(f64, f64)>,
+    gemm: Vec<(f64, f64)>,
+    e2e: Vec<E2e>,
+    no_critic: Vec<E2e>,
+}
+
 fn run_case_with<T: Task, P: Policy + Clone>(
     case: &Case,
     factory: MujocoFactory<T>,
@@ -768,21 +782,39 @@ where
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()?;
-        let raw = raw_replay(&pool, &factory, &episodes)?;
-        let raw_random = raw_physics(&pool, &factory, unhealthy)?;
-        let (g_best, g_mix) = gemm_rate(&pool, &shapes);
-        let e2e = end_to_end(
-            &pool,
-            train_config(case, true),
-            factory.clone(),
-            policy.clone(),
-        )?;
-        let no_critic = end_to_end(
-            &pool,
-            train_config(case, false),
-            factory.clone(),
-            policy.clone(),
-        )?;
+        // ROUNDS rounds of every measurement, interleaved, each figure the median over the
+        // rounds: on this shared VM the host's speed drifts over minutes, which a single
+        // sequence of measurements turns into a wrong ratio.
+        let mut m = Rounds::default();
+        for _ in 0..ROUNDS {
+            m.raw.push(raw_replay(&pool, &factory, &episodes)?);
+            m.raw_random.push(raw_physics(&pool, &factory, unhealthy)?);
+            m.gemm.push(gemm_rate(&pool, &shapes));
+            m.e2e.push(end_to_end(
+                &pool,
+                train_config(case, true),
+                factory.clone(),
+                policy.clone(),
+            )?);
+            m.no_critic.push(end_to_end(
+                &pool,
+                train_config(case, false),
+                factory.clone(),
+                policy.clone(),
+            )?);
+        }
+        let med = |f: &dyn Fn(usize) -> f64| median((0..ROUNDS).map(f).collect());
+        let raw = (med(&|i| m.raw[i].0), med(&|i| m.raw[i].1));
+        let raw_random = (med(&|i| m.raw_random[i].0), med(&|i| m.raw_random[i].1));
+        let (g_best, g_mix) = (med(&|i| m.gemm[i].0), med(&|i| m.gemm[i].1));
+        let e2e_of = |v: &[E2e]| E2e {
+            rate: med(&|i| v[i].rate),
+            cpu_rate: med(&|i| v[i].cpu_rate),
+            steps_per_iter: med(&|i| v[i].steps_per_iter),
+            theta_sum: v.last().map_or(f64::NAN, |e| e.theta_sum),
+            others_cpu: med(&|i| v[i].others_cpu),
+        };
+        let (e2e, no_critic) = (e2e_of(&m.e2e), e2e_of(&m.no_critic));
         let row = Row {
             case: case.name,
             threads,
@@ -1328,17 +1360,19 @@ fn main() -> BoxResult<()> {
              - limit = 1 / (1/raw + F/G); end-to-end: `Trainer::iterate` (`eval_every = 0`), \
              median of {BLOCKS} blocks of {BLOCK_ITERS} iterations after {WARMUP_ITERS} warm-up \
              iterations; steps/s = env steps the iterations report / wall time.\n\
+             - every figure (raw, G, end-to-end, no-critic) is the median of {ROUNDS} rounds \
+             measured in turn (raw, random raw, G, end-to-end, no-critic, then again), so a \
+             drift of the shared host's speed shifts all of them alike.\n\
              - no-critic: the same training with `use_critic = false` (rollouts + actor step).\n\
              - others' CPU: share of the machine's CPU time (`/proc/stat`) used by other \
              processes during the end-to-end blocks. Where it is high, the wall-clock figures \
              understate this code, and the 2-thread ones most.\n\
              - on-CPU basis: the same rates per second of CPU the threads actually got \
              (`/proc/*/schedstat`): raw per thread, end-to-end as steps × threads / CPU time of \
-             the process. Idle rayon threads sleep and are not counted, so for 2 threads this is \
-             the rate with no waiting at all (the work, not the schedule); the wall-clock \
-             2-thread figures include the waiting. Raw on-CPU includes the untimed resets \
+             the process. Idle rayon threads sleep and are not counted, but during the critic's fit \
+             and values pass the other threads spin for work and are. Raw on-CPU includes the untimed resets \
              (≈ 1 %). Critic alone: `values` per worker (its rows + 1) and `fit` on n·N·H rows, \
-             one thread, each averaged over ≥ 0.3 s of CPU.\n\n\
+             one thread (a 1-thread pool), each averaged over ≥ 0.3 s of CPU.\n\n\
              {t}\n\
              On-CPU basis (env steps per CPU-second given to the threads):\n\n{tc}\n{n}"
         );
