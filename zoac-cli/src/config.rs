@@ -27,7 +27,7 @@
 use crate::error::{CliError, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use zoac_core::{Algorithm, ArsConfig, EsConfig, TrainConfig, ZoacConfig};
+use zoac_core::{Algorithm, ArsConfig, EsConfig, MlpCriticConfig, TrainConfig, ZoacConfig};
 use zoac_policies::{LinearConfig, PolicySpec};
 
 /// The default task of `zoac train`.
@@ -69,11 +69,23 @@ impl Default for RunConfig {
             policy: PolicySpec::Linear(LinearConfig::default()),
             train: TrainConfig {
                 eval_every: DEFAULT_EVAL_EVERY,
+                algorithm: Algorithm::Zoac(ZoacConfig {
+                    critic: MlpCriticConfig {
+                        minibatches: HOPPER_LINEAR_MINIBATCHES,
+                        ..MlpCriticConfig::default()
+                    },
+                    ..ZoacConfig::default()
+                }),
                 ..TrainConfig::default()
             },
         }
     }
 }
+
+/// Critic minibatches of the default run (Hopper-v5, linear): Table 3's "batch size L = 4" read
+/// as 4 minibatches leaves the critic behind (3073.51 ± 261.50 over 5 seeds against the paper's
+/// 3333.60); 64 minibatches of 20 reach 3324.92 ± 151.58 (docs/results.md, Table 1).
+pub const HOPPER_LINEAR_MINIBATCHES: usize = 64;
 
 /// The algorithms, as `--algo` names them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -290,7 +302,7 @@ mod tests {
         };
         assert_eq!((z.workers, z.rollout_len, z.segments), (4, 20, 16));
         assert_eq!(z.sigma, 0.04);
-        assert_eq!((z.critic.minibatches, z.critic.epochs), (4, 3));
+        assert_eq!((z.critic.minibatches, z.critic.epochs), (64, 3));
         assert_eq!(z.critic.hidden, vec![256, 256]);
         assert_eq!(z.actor.lr, 0.005);
         assert_eq!(z.critic.adam.lr, 3e-4);
