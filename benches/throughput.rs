@@ -1252,6 +1252,16 @@ fn main() -> BoxResult<()> {
             segments: 16,
             minibatches: 4,
         },
+        // The zoac command's Hopper default since the third session (64 critic minibatches:
+        // the returns of docs/results.md, Table 1).
+        Case {
+            name: "hopper-linear-l64",
+            policy: PolicyKind::Linear,
+            workers: 4,
+            rollout_len: 20,
+            segments: 16,
+            minibatches: 64,
+        },
         Case {
             name: "hopper-neural",
             policy: PolicyKind::Neural,

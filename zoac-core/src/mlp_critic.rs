@@ -471,16 +471,15 @@ const MAX_LANES: usize = 16;
 /// Fewest columns (samples) or rows per block worth a parallel task.
 const MIN_BLOCK: usize = 16;
 
-/// The block length that splits `dim` into at most one block per thread of the current rayon
-/// pool: every block at least [`MIN_BLOCK`] long and longer than [`SMALL_DIM`] (so no product
+/// The block length that splits `dim` into at most `lanes` blocks (one per thread of the
+/// current rayon pool, see [`pool_lanes`]): every block at least [`MIN_BLOCK`] long and longer than [`SMALL_DIM`] (so no product
 /// switches between `matrixmultiply` and the plain loop), or `dim` itself (one block) when the
 /// pool has one thread or `dim` is too small to split.
 ///
 /// Only output rows or columns are ever split, never a product's inner dimension, so every
 /// element is computed by the same code in the same order as without splitting: the result is
 /// bit-identical whatever the thread count (tested).
-fn split_block(dim: usize) -> usize {
-    let lanes = rayon::current_num_threads().min(MAX_LANES);
+fn split_block(dim: usize, lanes: usize) -> usize {
     for p in (2..=lanes).rev() {
         let block = dim.div_ceil(p);
         let last = dim - block * (dim.div_ceil(block) - 1);
@@ -491,8 +490,17 @@ fn split_block(dim: usize) -> usize {
     dim.max(1)
 }
 
-/// Runs `f` while every other thread of the current rayon pool (up to [`MAX_LANES`] in all)
-/// spins, taking pool work with `rayon::yield_now`, until `f` returns.
+/// The threads a pass may use: those of the current rayon pool, at most [`MAX_LANES`].
+fn pool_lanes() -> usize {
+    rayon::current_num_threads().clamp(1, MAX_LANES)
+}
+
+/// Minibatches narrower than this are fitted on one thread: their products are so small that
+/// splitting them costs more than it saves (measured: 64 minibatches of 20 on Hopper took 34 ms
+/// on 1 thread and 39 ms split over 2).
+const MIN_PARALLEL_BATCH: usize = 64;
+
+/// Runs `f` while `lanes − 1` other threads of the current rayon pool spin, taking pool work with `rayon::yield_now`, until `f` returns.
 ///
 /// The fit and the values pass split every phase (a product, an element-wise pass) over the
 /// pool with `par_blocks`, with short serial stretches between phases. An idle rayon thread
@@ -500,8 +508,8 @@ fn split_block(dim: usize) -> usize {
 /// of most phases started late or ran on the calling thread (measured: a 2-thread fit only
 /// 1.1–1.4× faster). The spinning threads burn their cores for the duration of `f`, which is
 /// what they are for. Results do not depend on it.
-fn with_spinning_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
-    let helpers = rayon::current_num_threads().min(MAX_LANES) - 1;
+fn with_spinning_pool<R: Send>(lanes: usize, f: impl FnOnce() -> R + Send) -> R {
+    let helpers = lanes.saturating_sub(1);
     let done = AtomicBool::new(false);
     if helpers == 0 {
         return f();
@@ -567,11 +575,12 @@ fn forward<T: CriticScalar>(
     acts: &mut [Vec<T>],
     out: &mut [T],
     n: usize,
+    lanes: usize,
 ) -> Result<()> {
     let Some((last, hidden)) = layers.split_last() else {
         return Err(scratch_error(1, 0));
     };
-    let cb = split_block(n);
+    let cb = split_block(n, lanes);
     for (l, layer) in hidden.iter().enumerate() {
         let (fi, fo) = (layer.fan_in, layer.fan_out);
         let (done, rest) = acts.split_at_mut(l);
@@ -633,6 +642,7 @@ fn backward<T: CriticScalar>(
     grad: &mut [T],
     row_blocks: &mut [T],
     n: usize,
+    lanes: usize,
 ) -> Result<()> {
     let Some((last, hidden)) = layers.split_last() else {
         return Err(scratch_error(1, 0));
@@ -649,7 +659,7 @@ fn backward<T: CriticScalar>(
             )
         }
     };
-    let cb = split_block(n);
+    let cb = split_block(n, lanes);
     let [d_cur, d_next] = delta;
     // Output layer: V = w·a + b.
     {
@@ -659,7 +669,7 @@ fn backward<T: CriticScalar>(
         let block = sub_mut(grad, last.w, last.len())?;
         let (gw, gb) = block.split_at_mut(fi);
         // ∂w_i = Σ_j dV_j a_ij, split by i.
-        par_blocks(gw, 1, split_block(fi), |i0, part| {
+        par_blocks(gw, 1, split_block(fi, lanes), |i0, part| {
             part.iter_mut().for_each(|g| *g = T::zero());
             for (&d, col) in dv.iter().zip(a_in.chunks_exact(fi)) {
                 for (g, &a) in part.iter_mut().zip(col.iter().skip(i0)) {
@@ -705,7 +715,7 @@ fn backward<T: CriticScalar>(
         // ∂W = δ Aᵀ (Aᵀ a strided view of the fan_in × n activations), split by columns of ∂W;
         // with too few columns (a thin first layer) by rows instead, each row block computed
         // into `row_blocks` and copied into place.
-        let (cols_block, rows_block) = (split_block(fi), split_block(fo));
+        let (cols_block, rows_block) = (split_block(fi, lanes), split_block(fo, lanes));
         if cols_block < fi || rows_block == fo {
             par_blocks(gw, fo, cols_block, |j0, part| {
                 let nj = part.len() / fo;
@@ -738,7 +748,7 @@ fn backward<T: CriticScalar>(
                 }
             }
         }
-        par_blocks(gb, 1, split_block(fo), |i0, part| {
+        par_blocks(gb, 1, split_block(fo, lanes), |i0, part| {
             part.iter_mut().for_each(|g| *g = T::zero());
             for col in d.chunks_exact(fo) {
                 for (g, &di) in part.iter_mut().zip(col.iter().skip(i0)) {
@@ -930,7 +940,13 @@ impl<T: CriticScalar> MlpCritic<T> {
 
     /// Loads the rows `idx` of `obs`/`targets`, runs forward and backward, and leaves the
     /// gradient of mean ½(V − Ĝ)² in the scratch. Returns that loss.
-    fn minibatch_grad(&mut self, obs: &[f64], targets: &[f64], idx: &[usize]) -> Result<f64> {
+    fn minibatch_grad(
+        &mut self,
+        obs: &[f64],
+        targets: &[f64],
+        idx: &[usize],
+        lanes: usize,
+    ) -> Result<f64> {
         let n = idx.len();
         let d = self.obs_dim;
         let Scratch {
@@ -954,7 +970,7 @@ impl<T: CriticScalar> MlpCritic<T> {
                 .get(i)
                 .ok_or_else(|| scratch_error(i + 1, targets.len()))?;
         }
-        forward(&self.layers, &self.params, x, acts, out, n)?;
+        forward(&self.layers, &self.params, x, acts, out, n, lanes)?;
         let inv_n = 1.0 / n as f64;
         let mut loss = 0.0;
         let [d0, _] = &mut *delta;
@@ -984,6 +1000,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             grad,
             row_blocks,
             n,
+            lanes,
         )?;
         Ok(loss)
     }
@@ -1009,7 +1026,8 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
             x, acts, out: v, ..
         } = &mut self.scratch;
         let (layers, params) = (&self.layers, &self.params);
-        with_spinning_pool(|| {
+        let lanes = pool_lanes();
+        with_spinning_pool(lanes, || {
             let mut base = 0;
             while base < rows {
                 let left = rows - base;
@@ -1023,7 +1041,7 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
                 for (xi, &o) in sub_mut(x, 0, d * n)?.iter_mut().zip(oc) {
                     *xi = T::of_f64(o);
                 }
-                forward(layers, params, x, acts, v, n)?;
+                forward(layers, params, x, acts, v, n, lanes)?;
                 for (k, (o, &vi)) in outc.iter_mut().zip(sub(v, 0, n)?).enumerate() {
                     let value = vi.as_f64();
                     if !value.is_finite() {
@@ -1054,7 +1072,14 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         let mut perm = std::mem::take(&mut self.scratch.perm);
         perm.clear();
         perm.extend(0..rows);
-        let result = with_spinning_pool(|| self.fit_epochs(obs, targets, rng, &mut perm, batch));
+        let lanes = if batch >= MIN_PARALLEL_BATCH {
+            pool_lanes()
+        } else {
+            1
+        };
+        let result = with_spinning_pool(lanes, || {
+            self.fit_epochs(obs, targets, rng, &mut perm, batch, lanes)
+        });
         self.scratch.perm = perm;
         result
     }
@@ -1068,6 +1093,7 @@ impl<T: CriticScalar> MlpCritic<T> {
         rng: &mut ZRng,
         perm: &mut [usize],
         batch: usize,
+        lanes: usize,
     ) -> Result<FitReport> {
         let mut steps = 0usize;
         let mut last_loss = 0.0;
@@ -1080,8 +1106,8 @@ impl<T: CriticScalar> MlpCritic<T> {
             let mut sum = 0.0;
             let mut count = 0usize;
             for idx in perm.chunks(batch) {
-                let loss = self.minibatch_grad(obs, targets, idx)?;
-                let block = split_block(self.params.len());
+                let loss = self.minibatch_grad(obs, targets, idx, lanes)?;
+                let block = split_block(self.params.len(), lanes);
                 self.adam
                     .step_par(&mut self.params, &self.scratch.grad, block)?;
                 if let Some(index) = first_non_finite(&self.params, block) {
@@ -1161,7 +1187,7 @@ mod tests {
         }
         c.ensure_scratch(rows).unwrap();
         let idx: Vec<usize> = (0..rows).collect();
-        let loss = c.minibatch_grad(&obs, &targets, &idx).unwrap();
+        let loss = c.minibatch_grad(&obs, &targets, &idx, 1).unwrap();
         assert!((loss - loss_of(&mut c, &obs, &targets)).abs() < 1e-14);
         let grad = c.scratch.grad.clone();
         let (h0, h1) = (hidden[0], hidden[1]);
@@ -1302,7 +1328,7 @@ mod tests {
         let mut c = MlpCritic::<f64>::new(2, &small_config(vec![6]), &mut rng(4)).unwrap();
         c.ensure_scratch(4).unwrap();
         let idx = [7, 2, 5, 0];
-        let loss = c.minibatch_grad(&obs, &targets, &idx).unwrap();
+        let loss = c.minibatch_grad(&obs, &targets, &idx, 1).unwrap();
         let sel_obs: Vec<f64> = idx
             .iter()
             .flat_map(|&i| obs[2 * i..2 * i + 2].to_vec())
@@ -1722,7 +1748,8 @@ mod tests {
 
     /// Fits and values on pools of 1, 2 and 3 threads: the data-parallel passes split only
     /// output rows and columns, so weights, optimizer state, losses and values are
-    /// bit-identical. Shapes: the paper's Hopper (minibatch 320) and HalfCheetah (107) critics,
+    /// bit-identical. Shapes: the paper's Hopper (minibatch 320, and 20 as in the Hopper config)
+    /// and HalfCheetah (107) critics,
     /// uneven splits, thin first layers and an f64 critic.
     fn same_on_every_thread_count<T: CriticScalar>(
         d: usize,
@@ -1765,6 +1792,7 @@ mod tests {
     #[test]
     fn results_do_not_depend_on_the_thread_count() {
         same_on_every_thread_count::<f32>(11, vec![256, 256], 1280, 4);
+        same_on_every_thread_count::<f32>(11, vec![256, 256], 1275, 64);
         same_on_every_thread_count::<f32>(17, vec![256, 256], 1279, 12);
         same_on_every_thread_count::<f32>(3, vec![40, 9], 333, 5);
         same_on_every_thread_count::<f32>(105, vec![64, 70, 33], 700, 3);

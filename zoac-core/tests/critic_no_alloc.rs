@@ -51,13 +51,14 @@ fn data(rows: usize, d: usize) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// Runs fits and values after a warm-up and returns the allocations they made.
-/// `mm_per_step` / `mm_per_chunk`: products that go through matrixmultiply (all dims > 5) per
-/// minibatch step and per `values` chunk (of at most 512 rows); on several threads a product
-/// split into parts is one product per part.
+/// `mm_per_step`: products that go through matrixmultiply (all dims > 5) per minibatch step of
+/// 234 rows and of 34 rows (fitted on one thread, being narrower than 64); `mm_per_chunk`: per
+/// `values` chunk (of at most 512 rows). On several threads a product split into parts is one
+/// product per part.
 fn check<T: zoac_core::mlp_critic::CriticScalar>(
     obs_dim: usize,
     hidden: Vec<usize>,
-    mm_per_step: usize,
+    mm_per_step: (usize, usize),
     mm_per_chunk: usize,
 ) {
     let (obs, targets) = data(700, obs_dim);
@@ -74,20 +75,20 @@ fn check<T: zoac_core::mlp_critic::CriticScalar>(
     c.values(&obs, &mut out).unwrap();
 
     let before = allocations();
-    let mut steps = 0;
+    let (mut steps, mut small_steps) = (0, 0);
     for _ in 0..3 {
         steps += c.fit(&obs, &targets, &mut rng).unwrap().steps;
         c.values(&obs, &mut out).unwrap(); // 2 chunks
         // Fewer rows than before: still no allocation (batch 34 > 5: products still counted).
-        steps += c
+        small_steps += c
             .fit(&obs[..100 * obs_dim], &targets[..100], &mut rng)
             .unwrap()
             .steps;
         // One row: thin products only.
         c.values(&obs[..obs_dim], &mut out[..1]).unwrap();
     }
-    assert_eq!(steps, 3 * (9 + 9));
-    let expected = steps * mm_per_step + 3 * 2 * mm_per_chunk;
+    assert_eq!((steps, small_steps), (3 * 9, 3 * 9));
+    let expected = steps * mm_per_step.0 + small_steps * mm_per_step.1 + 3 * 2 * mm_per_chunk;
     assert_eq!(
         allocations() - before,
         expected,
@@ -109,16 +110,16 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
     on_pool(1, || {
         // The paper's critic: per step the two forward products, ∂W for both hidden layers
         // and Wᵀδ into the first one; per values chunk the two forward products.
-        check::<f32>(11, vec![256, 256], 5, 2);
+        check::<f32>(11, vec![256, 256], (5, 5), 2);
         // Thin layers (every product through the plain loop): nothing at all. f64 too.
-        check::<f64>(3, vec![4, 5], 0, 0);
-        check::<f32>(2, vec![], 0, 0);
+        check::<f64>(3, vec![4, 5], (0, 0), 0);
+        check::<f32>(2, vec![], (0, 0), 0);
     });
     on_pool(2, || {
         // Every product split in two: both forward products and Wᵀδ by samples, ∂W of the
         // second layer by its 256 input columns, ∂W of the first (11 inputs) by its rows.
-        check::<f32>(11, vec![256, 256], 2 + 2 + 2 + 2 + 2, 4);
-        check::<f64>(3, vec![4, 5], 0, 0);
-        check::<f32>(2, vec![], 0, 0);
+        check::<f32>(11, vec![256, 256], (2 + 2 + 2 + 2 + 2, 5), 4);
+        check::<f64>(3, vec![4, 5], (0, 0), 0);
+        check::<f32>(2, vec![], (0, 0), 0);
     });
 }
