@@ -408,6 +408,48 @@ mod tests {
     }
 
     #[test]
+    fn step_par_equals_step_and_checks_the_same() {
+        let grad = |k: usize| -> Vec<f32> {
+            (0..103)
+                .map(|i| ((i * 7 + k * 3) % 11) as f32 * 0.1 - 0.5)
+                .collect()
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let mut a = Adam::<f32>::new(103, AdamConfig::with_lr(0.01)).unwrap();
+        let mut b = a.clone();
+        let (mut pa, mut pb) = (vec![0.5f32; 103], vec![0.5f32; 103]);
+        for k in 0..5 {
+            a.step(&mut pa, &grad(k)).unwrap();
+            pool.install(|| b.step_par(&mut pb, &grad(k), 7)).unwrap();
+        }
+        assert_eq!(a, b);
+        assert_eq!(pa, pb);
+        // A non-finite entry in a later block: the same error, nothing changed.
+        let mut bad = grad(0);
+        bad[50] = f32::INFINITY;
+        bad[90] = f32::NAN;
+        let before = b.clone();
+        match pool.install(|| b.step_par(&mut pb, &bad, 7)) {
+            Err(Error::NonFinite {
+                what: "gradient",
+                index: 50,
+                ..
+            }) => {}
+            other => panic!("expected NonFinite gradient at 50, got {other:?}"),
+        }
+        assert_eq!(b, before);
+        assert_eq!(pa, pb);
+        assert!(matches!(
+            b.step_par(&mut pb, &[1.0; 5], 2),
+            Err(Error::LengthMismatch { .. })
+        ));
+        assert_eq!(b, before);
+    }
+
+    #[test]
     fn validate_names_the_field() {
         let bad = [
             (
