@@ -142,6 +142,19 @@ pub fn all_finite<T: num_traits::Float>(xs: &[T]) -> bool {
         .all(|c| c.iter().fold(true, |ok, x| ok & x.is_finite()))
 }
 
+/// The index of the first non-finite entry of `xs`, scanned in blocks of `block` on the current
+/// rayon pool (the first bad block, then that block serially).
+pub fn first_non_finite<T: num_traits::Float + Sync>(xs: &[T], block: usize) -> Option<usize> {
+    use rayon::prelude::*;
+    let block = block.max(1);
+    let b = xs.par_chunks(block).position_first(|c| !all_finite(c))?;
+    let start = b * block;
+    xs.get(start..)?
+        .iter()
+        .position(|x| !x.is_finite())
+        .map(|i| start + i)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,6 +180,10 @@ mod tests {
                 xs[(at + 7) % 3000] = 1.0;
             }
         }
+        xs[2500] = f64::NAN;
+        xs[2000] = f64::INFINITY;
+        assert_eq!(first_non_finite(&xs, 7), Some(2000));
+        assert_eq!(first_non_finite(&xs[..2000], 7), None);
         assert!(all_finite::<f32>(&[]));
         assert!(!all_finite(&[f32::MAX, f32::NAN]));
     }

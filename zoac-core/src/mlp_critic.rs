@@ -510,11 +510,10 @@ const MIN_PARALLEL_BATCH: usize = 64;
 /// what they are for. Results do not depend on it.
 fn with_spinning_pool<R: Send>(lanes: usize, f: impl FnOnce() -> R + Send) -> R {
     let helpers = lanes.saturating_sub(1);
-    let done = AtomicBool::new(false);
     if helpers == 0 {
         return f();
     }
-    spin_helpers(helpers, &done, f)
+    spin_helpers(helpers, &AtomicBool::new(false), f)
 }
 
 fn spin_helpers<R: Send>(k: usize, done: &AtomicBool, f: impl FnOnce() -> R + Send) -> R {
@@ -552,18 +551,6 @@ fn par_blocks<A: Send>(
     out.par_chunks_mut(len)
         .enumerate()
         .try_for_each(|(b, part)| f(b * block, part))
-}
-
-/// The index of the first non-finite entry of `v`, scanned in blocks of `block` on the pool.
-fn first_non_finite<T: CriticScalar>(v: &[T], block: usize) -> Option<usize> {
-    let b = v
-        .par_chunks(block.max(1))
-        .position_first(|c| !crate::error::all_finite(c))?;
-    let start = b * block.max(1);
-    v.get(start..)?
-        .iter()
-        .position(|p| !Float::is_finite(*p))
-        .map(|i| start + i)
 }
 
 /// Forward pass over the first `n` columns of `x`; fills the hidden activations and `out`.
@@ -1097,6 +1084,8 @@ impl<T: CriticScalar> MlpCritic<T> {
     ) -> Result<FitReport> {
         let mut steps = 0usize;
         let mut last_loss = 0.0;
+        // Blocks of the element-wise Adam step and of the weights' finiteness scan.
+        let block = split_block(self.params.len(), lanes);
         for _ in 0..self.config.epochs {
             // Fisher–Yates.
             for i in (1..perm.len()).rev() {
@@ -1107,10 +1096,9 @@ impl<T: CriticScalar> MlpCritic<T> {
             let mut count = 0usize;
             for idx in perm.chunks(batch) {
                 let loss = self.minibatch_grad(obs, targets, idx, lanes)?;
-                let block = split_block(self.params.len(), lanes);
                 self.adam
                     .step_par(&mut self.params, &self.scratch.grad, block)?;
-                if let Some(index) = first_non_finite(&self.params, block) {
+                if let Some(index) = crate::error::first_non_finite(&self.params, block) {
                     let value = self.params.get(index).map_or(f64::NAN, |p| p.as_f64());
                     return Err(Error::NonFinite {
                         what: "critic weights",

@@ -214,14 +214,13 @@ impl<T: Float> Adam<T> {
         if block >= params.len() {
             return self.step(params, grad);
         }
-        if let Some(index) = grad
-            .par_chunks(block)
-            .position_first(|c| !crate::error::all_finite(c))
-        {
-            // Re-scan that block serially for the exact index (and its error).
-            let start = index * block;
-            let end = (start + block).min(grad.len());
-            check_finite_grad(grad.get(start..end).unwrap_or(&[]), start)?;
+        if let Some(index) = crate::error::first_non_finite(grad, block) {
+            let value = grad.get(index).and_then(|g| g.to_f64()).unwrap_or(f64::NAN);
+            return Err(Error::NonFinite {
+                what: "gradient",
+                index,
+                value,
+            });
         }
         let k = self.begin_step_unchecked(params, grad)?;
         params
@@ -237,7 +236,7 @@ impl<T: Float> Adam<T> {
     fn begin_step(&mut self, params: &[T], grad: &[T]) -> Result<AdamKernel<T>> {
         check_len("params", self.m.len(), params.len())?;
         check_len("gradient", self.m.len(), grad.len())?;
-        check_finite_grad(grad, 0)?;
+        check_finite_grad(grad)?;
         self.begin_step_unchecked(params, grad)
     }
 
@@ -263,8 +262,8 @@ impl<T: Float> Adam<T> {
     }
 }
 
-/// [`Error::NonFinite`] naming the first non-finite entry of `grad` (`offset` added to its index).
-fn check_finite_grad<T: Float>(grad: &[T], offset: usize) -> Result<()> {
+/// [`Error::NonFinite`] naming the first non-finite entry of `grad`.
+fn check_finite_grad<T: Float>(grad: &[T]) -> Result<()> {
     if crate::error::all_finite(grad) {
         return Ok(());
     }
@@ -272,7 +271,7 @@ fn check_finite_grad<T: Float>(grad: &[T], offset: usize) -> Result<()> {
         let value = grad.get(index).and_then(|g| g.to_f64()).unwrap_or(f64::NAN);
         return Err(Error::NonFinite {
             what: "gradient",
-            index: offset + index,
+            index,
             value,
         });
     }
