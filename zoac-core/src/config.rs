@@ -59,6 +59,7 @@ impl Default for ObsNormConfig {
 /// | `action_noise` | 0 | std of extra Gaussian action noise in training rollouts (ablation) | ≥ 0 |
 /// | `antithetic` | false | segments in ± pairs sharing one noise index | |
 /// | `reward_shift` | 0 | subtracted from every training reward | finite |
+/// | `restart_episodes` | false | every worker starts a new episode at the start of each iteration (the running one is cut off there and bootstraps) | |
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ZoacConfig {
@@ -92,6 +93,11 @@ pub struct ZoacConfig {
     pub antithetic: bool,
     /// Subtracted from every training reward.
     pub reward_shift: f64,
+    /// `true`: each iteration's rollouts start new episodes, so a worker's data are one
+    /// trajectory of at most `N·H` steps from the initial-state distribution (the episode that
+    /// ran at the end of the previous iteration is cut off and bootstraps from `V_w`).
+    /// `false`: episodes run on across iterations until the task ends them.
+    pub restart_episodes: bool,
 }
 
 impl Default for ZoacConfig {
@@ -112,6 +118,7 @@ impl Default for ZoacConfig {
             action_noise: 0.0,
             antithetic: false,
             reward_shift: 0.0,
+            restart_episodes: false,
         }
     }
 }

@@ -500,6 +500,15 @@ fn pool_lanes() -> usize {
 /// on 1 thread and 39 ms split over 2).
 const MIN_PARALLEL_BATCH: usize = 64;
 
+/// The threads a fit with minibatches of `batch` rows uses.
+fn fit_lanes(batch: usize) -> usize {
+    if batch >= MIN_PARALLEL_BATCH {
+        pool_lanes()
+    } else {
+        1
+    }
+}
+
 /// Runs `f` while `lanes − 1` other threads of the current rayon pool spin, taking pool work with `rayon::yield_now`, until `f` returns.
 ///
 /// The fit and the values pass split every phase (a product, an element-wise pass) over the
@@ -1046,6 +1055,10 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         })
     }
 
+    fn fit_uses_pool(&self, rows: usize) -> bool {
+        fit_lanes(rows.div_ceil(self.config.minibatches.max(1))) > 1
+    }
+
     fn fit(&mut self, obs: &[f64], targets: &[f64], rng: &mut ZRng) -> Result<FitReport> {
         let rows = targets.len();
         check_len("obs", rows.saturating_mul(self.obs_dim), obs.len())?;
@@ -1059,11 +1072,7 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         let mut perm = std::mem::take(&mut self.scratch.perm);
         perm.clear();
         perm.extend(0..rows);
-        let lanes = if batch >= MIN_PARALLEL_BATCH {
-            pool_lanes()
-        } else {
-            1
-        };
+        let lanes = fit_lanes(batch);
         let result = with_spinning_pool(lanes, || {
             self.fit_epochs(obs, targets, rng, &mut perm, batch, lanes)
         });

@@ -43,6 +43,8 @@ pub(crate) struct RolloutCtx<'a> {
     pub action_noise: f64,
     /// Keep normalized observations (and bootstrap observations) for the critic.
     pub store_obs: bool,
+    /// Start a new episode at the start of this rollout even if one is running.
+    pub restart: bool,
 }
 
 /// The part of a worker that a checkpoint must keep to continue exactly.
@@ -193,6 +195,11 @@ impl<E: Env, P: Policy> Worker<E, P> {
         } else {
             None
         };
+        if ctx.restart {
+            // The running episode (cut off at the end of the previous rollout, where it
+            // bootstrapped) is dropped, not counted as completed.
+            self.needs_reset = true;
+        }
         let mut noise_index = 0usize;
         for j in 0..segments {
             if self.needs_reset {

@@ -997,23 +997,42 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             reward_shift: z.reward_shift,
             action_noise: z.action_noise,
             store_obs,
+            restart: z.restart_episodes,
         };
         let segments = z.segments;
         // The critic fit on the previous iteration's data (deferred so a checkpoint can hold
-        // it, see `pending_fit`) runs first, data-parallel over the pool inside the critic;
-        // then the rollouts, one task per worker. Overlapping the two (`rayon::join`) was
-        // measured slower: the fit is one coarse task next to n equally coarse rollouts.
-        let fit = match (self.pending_fit.take(), self.critic.as_mut()) {
+        // it, see `pending_fit`) and this iteration's rollouts do not depend on each other.
+        // A fit that spreads over the pool itself runs first, then the rollouts, one task per
+        // worker (with a coarse fit beside n equally coarse rollouts the threads were
+        // unequal). A fit that runs on one thread runs beside the rollouts (`rayon::join`:
+        // this thread fits, the others take workers, and this one joins them after).
+        // Neither result depends on the schedule.
+        let pending = self.pending_fit.take();
+        let overlap = rayon::current_num_threads() > 1
+            && pending.is_some()
+            && self
+                .critic
+                .as_ref()
+                .is_some_and(|c| !c.fit_uses_pool(self.fit_targets.len()));
+        let (critic, fit_obs, fit_targets) = (&mut self.critic, &self.fit_obs, &self.fit_targets);
+        let seed = self.config.seed;
+        let mut fit = move || match (pending, critic.as_mut()) {
             (Some(it), Some(c)) => {
-                let mut rng = rng_for(self.config.seed, Stream::Critic, it, 0, 0);
-                c.fit(&self.fit_obs, &self.fit_targets, &mut rng)
-                    .map(|r| Some(r.loss))
+                let mut rng = rng_for(seed, Stream::Critic, it, 0, 0);
+                c.fit(fit_obs, fit_targets, &mut rng).map(|r| Some(r.loss))
             }
             _ => Ok(None),
         };
-        let res = match fit {
-            Ok(_) => Self::rollouts(&mut self.workers, &ctx, &|_| segments),
-            Err(_) => Ok(()),
+        let workers = &mut self.workers;
+        let (fit, res) = if overlap {
+            rayon::join(fit, || Self::rollouts(workers, &ctx, &|_| segments))
+        } else {
+            let fit = fit();
+            let res = match fit {
+                Ok(_) => Self::rollouts(workers, &ctx, &|_| segments),
+                Err(_) => Ok(()),
+            };
+            (fit, res)
         };
         self.theta = theta;
         res?;
@@ -1189,6 +1208,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             reward_shift,
             action_noise: 0.0,
             store_obs: false,
+            restart: false,
         };
         let n = self.config.algorithm.workers();
         let res = Self::rollouts(&mut self.workers, &ctx, &|w| {

@@ -32,9 +32,25 @@ fn strip_times(mut r: Vec<IterReport>) -> Vec<IterReport> {
     r
 }
 
+/// `zoac_config` with one critic minibatch (126 rows), so the fit spreads over the pool and runs
+/// before the rollouts; with its own 3 minibatches (42 rows) the fit runs on one thread beside
+/// the rollouts. Both schedules must give the same numbers on any thread count.
+fn with_one_minibatch(mut c: TrainConfig) -> TrainConfig {
+    if let Algorithm::Zoac(z) = &mut c.algorithm {
+        z.critic.minibatches = 1;
+    }
+    c
+}
+
 #[test]
 fn bit_identical_on_1_2_and_8_threads() {
-    let c = zoac_config(11);
+    for c in [zoac_config(11), with_one_minibatch(zoac_config(11))] {
+        bit_identical_for(&c);
+    }
+}
+
+fn bit_identical_for(c: &TrainConfig) {
+    let c = c.clone();
     let (t1, r1) = run_iters(&c, 1, 6);
     let (t2, r2) = run_iters(&c, 2, 6);
     let (t8, r8) = run_iters(&c, 8, 6);
@@ -45,8 +61,47 @@ fn bit_identical_on_1_2_and_8_threads() {
     assert_eq!(r1, strip_times(r8));
     assert!(t1.iter().any(|&x| x != 0.0), "θ moved");
     // Another seed gives another result.
-    let (t3, _) = run_iters(&zoac_config(12), 2, 6);
+    let mut other = c.clone();
+    other.seed += 1;
+    let (t3, _) = run_iters(&other, 2, 6);
     assert_ne!(t1, t3);
+}
+
+#[test]
+fn restart_episodes_starts_each_iteration_with_new_episodes() {
+    // Episodes of Reach(100) outlast one iteration (3 workers × 42 steps each) and do not
+    // terminate this early, so only episodes that run on across iterations can complete.
+    let train_returns = |restart: bool, threads: usize| {
+        let mut c = zoac_config(4);
+        if let Algorithm::Zoac(z) = &mut c.algorithm {
+            z.restart_episodes = restart;
+        }
+        c.eval_every = 0;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut t = Trainer::new(c, || Ok(Reach::new(100)), lin()).unwrap();
+            let r: Vec<(u64, Option<f64>)> = (0..4)
+                .map(|_| t.iterate().map(|r| (r.iter_steps, r.train_return)).unwrap())
+                .collect();
+            (r, t.theta().to_vec())
+        })
+    };
+    let (cont, theta_cont) = train_returns(false, 1);
+    assert!(cont.iter().all(|&(steps, _)| steps <= 126));
+    assert!(cont[..2].iter().all(|&(_, r)| r.is_none()));
+    assert!(cont[2..].iter().any(|&(_, r)| r.is_some()), "{cont:?}");
+    let (restart, theta_restart) = train_returns(true, 1);
+    assert!(
+        restart
+            .iter()
+            .all(|&(steps, r)| steps == 126 && r.is_none()),
+        "{restart:?}"
+    );
+    assert_ne!(theta_cont, theta_restart);
+    assert_eq!(train_returns(true, 2).1, theta_restart);
 }
 
 #[test]
