@@ -164,8 +164,15 @@ pub struct MlpCriticConfig {
     pub adam: AdamConfig,
     /// `M`: passes over the data per [`Critic::fit`] call.
     pub epochs: usize,
-    /// `L`: minibatches per epoch; the batch size is `ceil(rows / L)`.
+    /// `L`: minibatches per epoch; the batch size is `ceil(rows / L)`. Not used when
+    /// `minibatch_size` is set.
     pub minibatches: usize,
+    /// Rows per minibatch instead of a number of minibatches: each epoch takes
+    /// `ceil(rows / minibatch_size)` steps, the last on the remainder. This is how the ZOAC
+    /// authors' code sets its critic (`critic_minibatch_size`), and it keeps the batch fixed
+    /// when episode ends make an iteration's row count vary.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub minibatch_size: Option<usize>,
 }
 
 impl Default for MlpCriticConfig {
@@ -176,17 +183,27 @@ impl Default for MlpCriticConfig {
             adam: AdamConfig::with_lr(3e-4),
             epochs: 3,
             minibatches: 4,
+            minibatch_size: None,
         }
     }
 }
 
 impl MlpCriticConfig {
+    /// Rows per minibatch when fitting on `rows` rows (at least 1).
+    pub fn batch_size(&self, rows: usize) -> usize {
+        match self.minibatch_size {
+            Some(size) => size.min(rows),
+            None => rows.div_ceil(self.minibatches.max(1)),
+        }
+        .max(1)
+    }
+
     /// Checks every field; errors name it as `critic.hidden`, `critic.adam.lr`,
     /// `critic.epochs`, `critic.minibatches`, ….
     ///
     /// # Errors
     /// [`Error::InvalidConfig`] for a hidden width outside `1..=`[`MAX_HIDDEN_WIDTH`], an invalid
-    /// Adam setting, or zero epochs or minibatches.
+    /// Adam setting, or zero epochs, minibatches or minibatch size.
     pub fn validate(&self) -> Result<()> {
         if self.hidden.iter().any(|&h| h == 0 || h > MAX_HIDDEN_WIDTH) {
             return Err(Error::invalid(
@@ -207,6 +224,13 @@ impl MlpCriticConfig {
             return Err(Error::invalid(
                 "critic.minibatches",
                 self.minibatches,
+                "must be at least 1",
+            ));
+        }
+        if self.minibatch_size == Some(0) {
+            return Err(Error::invalid(
+                "critic.minibatch_size",
+                0,
                 "must be at least 1",
             ));
         }
@@ -1056,7 +1080,7 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
     }
 
     fn fit_uses_pool(&self, rows: usize) -> bool {
-        fit_lanes(rows.div_ceil(self.config.minibatches.max(1))) > 1
+        fit_lanes(self.config.batch_size(rows)) > 1
     }
 
     fn fit(&mut self, obs: &[f64], targets: &[f64], rng: &mut ZRng) -> Result<FitReport> {
@@ -1067,7 +1091,7 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         if rows == 0 {
             return Ok(FitReport::default());
         }
-        let batch = rows.div_ceil(self.config.minibatches);
+        let batch = self.config.batch_size(rows);
         self.ensure_scratch(batch)?;
         let mut perm = std::mem::take(&mut self.scratch.perm);
         perm.clear();
@@ -1367,6 +1391,7 @@ mod tests {
             adam: AdamConfig::with_lr(3e-3),
             epochs: 3,
             minibatches: 8,
+            minibatch_size: None,
         };
         let mut c = MlpCritic::<f32>::new(3, &cfg, &mut rng(8)).unwrap();
         let before = loss_of(&mut c, &obs, &targets);
@@ -1413,6 +1438,35 @@ mod tests {
         let mut c = MlpCritic::<f64>::new(2, &cfg, &mut rng(11)).unwrap();
         assert_eq!(c.fit(&obs, &targets, &mut rng(1)).unwrap().steps, 10);
         assert_eq!(c.fit(&[], &[], &mut rng(1)).unwrap(), FitReport::default());
+        // A minibatch size instead: ceil(10 / 4) = 3 steps per epoch (4, 4, 2 rows), whatever
+        // `minibatches` says; 9 rows also take 3; more than the rows is one step.
+        for (size, rows, steps) in [(4, 10, 3), (4, 9, 3), (4, 8, 2), (64, 10, 1), (1, 10, 10)] {
+            let cfg = MlpCriticConfig {
+                minibatch_size: Some(size),
+                ..cfg.clone()
+            };
+            assert_eq!(cfg.batch_size(rows), size.min(rows));
+            let mut c = MlpCritic::<f64>::new(2, &cfg, &mut rng(11)).unwrap();
+            let r = c
+                .fit(&obs[..2 * rows], &targets[..rows], &mut rng(1))
+                .unwrap();
+            assert_eq!(r.steps, steps, "size {size}, rows {rows}");
+        }
+        // Minibatches of `size` rows are the same as `ceil(rows / size)` minibatches when that
+        // divides evenly: 10 rows, size 5 = 2 minibatches, bit for bit.
+        let by_size = MlpCriticConfig {
+            minibatch_size: Some(5),
+            ..cfg.clone()
+        };
+        let by_count = MlpCriticConfig {
+            minibatches: 2,
+            ..cfg.clone()
+        };
+        let mut a = MlpCritic::<f64>::new(2, &by_size, &mut rng(11)).unwrap();
+        let mut b = MlpCritic::<f64>::new(2, &by_count, &mut rng(11)).unwrap();
+        a.fit(&obs, &targets, &mut rng(1)).unwrap();
+        b.fit(&obs, &targets, &mut rng(1)).unwrap();
+        assert_eq!(a.params, b.params);
     }
 
     #[test]
@@ -1526,6 +1580,13 @@ mod tests {
                     ..Default::default()
                 },
                 "critic.minibatches",
+            ),
+            (
+                MlpCriticConfig {
+                    minibatch_size: Some(0),
+                    ..Default::default()
+                },
+                "critic.minibatch_size",
             ),
             (
                 MlpCriticConfig {
@@ -1655,6 +1716,7 @@ mod tests {
             adam: AdamConfig::with_lr(3e38),
             epochs: 50,
             minibatches: 1,
+            minibatch_size: None,
         };
         let mut c = MlpCritic::<f32>::new(1, &cfg, &mut rng(22)).unwrap();
         let err = c.fit(&[0.5, -0.5], &[1.0, -1.0], &mut rng(23)).unwrap_err();
@@ -1722,6 +1784,7 @@ mod tests {
             adam: AdamConfig::with_lr(0.05),
             epochs: 5,
             minibatches: 4,
+            minibatch_size: None,
         };
         let mut c = MlpCritic::<f64>::new(2, &cfg, &mut rng(27)).unwrap();
         let mut r = rng(28);

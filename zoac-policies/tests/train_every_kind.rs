@@ -90,6 +90,7 @@ fn config(seed: u64) -> TrainConfig {
                 adam: AdamConfig::with_lr(1e-3),
                 epochs: 3,
                 minibatches: 4,
+                minibatch_size: None,
             },
             ..ZoacConfig::default()
         }),
