@@ -35,12 +35,18 @@ pub trait Critic: Send + Sync {
     /// A length mismatch, non-finite targets, or a non-finite loss or weight after an update.
     fn fit(&mut self, obs: &[f64], targets: &[f64], rng: &mut ZRng) -> Result<FitReport>;
 
-    /// Whether [`fit`](Self::fit) on `rows` rows spreads its own work over the threads of the
-    /// current rayon pool. When it does not, the trainer runs the fit beside the next
-    /// iteration's rollouts (Algorithm 1 lets them overlap: the rollouts need only the new θ),
-    /// so the pool's other threads are not idle meanwhile. Default: `false`.
-    fn fit_uses_pool(&self, rows: usize) -> bool {
-        let _ = rows;
-        false
+    /// As [`fit`](Self::fit), with the same result, but on the calling thread only: the
+    /// trainer calls this when it runs the fit beside the next iteration's rollouts (Algorithm
+    /// 1 lets them overlap: the rollouts need only the new θ). Default: `fit`.
+    ///
+    /// # Errors
+    /// As [`fit`](Self::fit).
+    fn fit_on_this_thread(
+        &mut self,
+        obs: &[f64],
+        targets: &[f64],
+        rng: &mut ZRng,
+    ) -> Result<FitReport> {
+        self.fit(obs, targets, rng)
     }
 }

@@ -1079,11 +1079,29 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         })
     }
 
-    fn fit_uses_pool(&self, rows: usize) -> bool {
-        fit_lanes(self.config.batch_size(rows)) > 1
+    fn fit(&mut self, obs: &[f64], targets: &[f64], rng: &mut ZRng) -> Result<FitReport> {
+        self.fit_with_lanes(obs, targets, rng, None)
     }
 
-    fn fit(&mut self, obs: &[f64], targets: &[f64], rng: &mut ZRng) -> Result<FitReport> {
+    fn fit_on_this_thread(
+        &mut self,
+        obs: &[f64],
+        targets: &[f64],
+        rng: &mut ZRng,
+    ) -> Result<FitReport> {
+        self.fit_with_lanes(obs, targets, rng, Some(1))
+    }
+}
+
+impl<T: CriticScalar> MlpCritic<T> {
+    /// `fit` on `lanes` threads of the pool (`None`: as many as the batch is worth).
+    fn fit_with_lanes(
+        &mut self,
+        obs: &[f64],
+        targets: &[f64],
+        rng: &mut ZRng,
+        lanes: Option<usize>,
+    ) -> Result<FitReport> {
         let rows = targets.len();
         check_len("obs", rows.saturating_mul(self.obs_dim), obs.len())?;
         check_finite("observation", obs)?;
@@ -1096,7 +1114,7 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         let mut perm = std::mem::take(&mut self.scratch.perm);
         perm.clear();
         perm.extend(0..rows);
-        let lanes = fit_lanes(batch);
+        let lanes = lanes.unwrap_or_else(|| fit_lanes(batch));
         let result = with_spinning_pool(lanes, || {
             self.fit_epochs(obs, targets, rng, &mut perm, batch, lanes)
         });
@@ -1823,7 +1841,8 @@ mod tests {
             minibatches: l,
             ..MlpCriticConfig::default()
         };
-        let run = |threads: usize| {
+        // `threads`, and whether the second fit is `fit_on_this_thread`.
+        let run = |threads: usize, here: bool| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
@@ -1832,20 +1851,24 @@ mod tests {
                 let mut c = MlpCritic::<T>::new(d, &cfg, &mut rng(4)).unwrap();
                 let mut r = rng(5);
                 let mut losses = Vec::new();
-                for _ in 0..2 {
-                    losses.push(c.fit(&obs, &targets, &mut r).unwrap().loss);
-                }
+                losses.push(c.fit(&obs, &targets, &mut r).unwrap().loss);
+                let second = if here {
+                    c.fit_on_this_thread(&obs, &targets, &mut r)
+                } else {
+                    c.fit(&obs, &targets, &mut r)
+                };
+                losses.push(second.unwrap().loss);
                 let mut v = vec![0.0; rows];
                 c.values(&obs, &mut v).unwrap();
                 (c, losses, v)
             })
         };
-        let one = run(1);
-        for threads in [2, 3] {
-            let other = run(threads);
-            assert!(one.0 == other.0, "weights differ on {threads} threads");
-            assert_eq!(one.1, other.1, "losses differ on {threads} threads");
-            assert_eq!(one.2, other.2, "values differ on {threads} threads");
+        let one = run(1, false);
+        for (threads, here) in [(2, false), (3, false), (2, true)] {
+            let other = run(threads, here);
+            assert!(one.0 == other.0, "weights differ on {threads} threads ({here})");
+            assert_eq!(one.1, other.1, "losses differ on {threads} threads ({here})");
+            assert_eq!(one.2, other.2, "values differ on {threads} threads ({here})");
         }
     }
 

@@ -1001,25 +1001,26 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         };
         let segments = z.segments;
         // The critic fit on the previous iteration's data (deferred so a checkpoint can hold
-        // it, see `pending_fit`) and this iteration's rollouts do not depend on each other.
-        // A fit that spreads over the pool itself runs first, then the rollouts, one task per
-        // worker (with a coarse fit beside n equally coarse rollouts the threads were
-        // unequal). A fit that runs on one thread runs beside the rollouts (`rayon::join`:
-        // this thread fits, the others take workers, and this one joins them after).
-        // Neither result depends on the schedule.
+        // it, see `pending_fit`) and this iteration's rollouts do not depend on each other, so
+        // on a pool of several threads they run side by side (`rayon::join`): this thread fits
+        // on its own, the others take workers, and this one joins them when the fit is done.
+        // Measured against fitting first (data-parallel over the pool) and then rolling out,
+        // on 2 threads: HalfCheetah linear and Hopper neural ran 10-30 % faster, Hopper with
+        // minibatches of 20 30 % faster, Hopper with minibatches of 320 about 3 % slower
+        // (docs/performance.md). Neither result depends on the schedule.
         let pending = self.pending_fit.take();
-        let overlap = rayon::current_num_threads() > 1
-            && pending.is_some()
-            && self
-                .critic
-                .as_ref()
-                .is_some_and(|c| !c.fit_uses_pool(self.fit_targets.len()));
+        let overlap = rayon::current_num_threads() > 1 && pending.is_some();
         let (critic, fit_obs, fit_targets) = (&mut self.critic, &self.fit_obs, &self.fit_targets);
         let seed = self.config.seed;
         let mut fit = move || match (pending, critic.as_mut()) {
             (Some(it), Some(c)) => {
                 let mut rng = rng_for(seed, Stream::Critic, it, 0, 0);
-                c.fit(fit_obs, fit_targets, &mut rng).map(|r| Some(r.loss))
+                let report = if overlap {
+                    c.fit_on_this_thread(fit_obs, fit_targets, &mut rng)
+                } else {
+                    c.fit(fit_obs, fit_targets, &mut rng)
+                };
+                report.map(|r| Some(r.loss))
             }
             _ => Ok(None),
         };

@@ -32,9 +32,9 @@ fn strip_times(mut r: Vec<IterReport>) -> Vec<IterReport> {
     r
 }
 
-/// `zoac_config` with one critic minibatch (126 rows), so the fit spreads over the pool and runs
-/// before the rollouts; with its own 3 minibatches (42 rows) the fit runs on one thread beside
-/// the rollouts. Both schedules must give the same numbers on any thread count.
+/// `zoac_config` with one critic minibatch (126 rows, wide enough for the critic to split its
+/// products over a pool) instead of 3 (42 rows). On 1 thread the fit runs before the rollouts,
+/// on more it runs beside them on one thread: the numbers must not differ.
 fn with_one_minibatch(mut c: TrainConfig) -> TrainConfig {
     if let Algorithm::Zoac(z) = &mut c.algorithm {
         z.critic.minibatches = 1;
