@@ -96,6 +96,8 @@ struct Case {
     segments: usize,
     /// `L` (`M` stays at the default 3).
     minibatches: usize,
+    /// New episodes at every iteration (as `configs/zoac-halfcheetah-linear.toml`).
+    restart_episodes: bool,
 }
 
 impl Case {
@@ -109,6 +111,7 @@ impl Case {
                 ..MlpCriticConfig::default()
             },
             use_critic,
+            restart_episodes: self.restart_episodes,
             ..ZoacConfig::default()
         }
     }
@@ -942,7 +945,7 @@ fn notes(cases: &[Case], rows: &[Row]) -> String {
         let _ = writeln!(
             s,
             "- `{}`: n = {}, N = {}, H = {}, L = {} → at most {} rows per iteration ({:.0} on \
-             average: segments are cut by episode ends), minibatch {}.",
+             average: segments are cut by episode ends), minibatch {}{}.",
             c.name,
             c.workers,
             c.rollout_len,
@@ -950,7 +953,12 @@ fn notes(cases: &[Case], rows: &[Row]) -> String {
             c.minibatches,
             c.rows(),
             spi,
-            c.batch()
+            c.batch(),
+            if c.restart_episodes {
+                ", new episodes at every iteration"
+            } else {
+                ""
+            }
         );
     }
     let _ = writeln!(s);
@@ -1251,6 +1259,7 @@ fn main() -> BoxResult<()> {
             rollout_len: 20,
             segments: 16,
             minibatches: 4,
+            restart_episodes: false,
         },
         // The zoac command's Hopper default since the third session (64 critic minibatches:
         // the returns of docs/results.md, Table 1).
@@ -1261,6 +1270,7 @@ fn main() -> BoxResult<()> {
             rollout_len: 20,
             segments: 16,
             minibatches: 64,
+            restart_episodes: false,
         },
         Case {
             name: "hopper-neural",
@@ -1269,6 +1279,7 @@ fn main() -> BoxResult<()> {
             rollout_len: 10,
             segments: 32,
             minibatches: 12,
+            restart_episodes: false,
         },
         Case {
             name: "halfcheetah-linear",
@@ -1277,6 +1288,7 @@ fn main() -> BoxResult<()> {
             rollout_len: 20,
             segments: 16,
             minibatches: 12,
+            restart_episodes: true,
         },
     ];
     let chosen: Vec<Case> = cases
