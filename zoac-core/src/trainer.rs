@@ -8,9 +8,10 @@
 //! 2. **critic values** `V_w(s)` of every visited state (one pass over all workers' states), with
 //!    the critic *before* its update;
 //! 3. **segment advantages** (Eq. 15) and **value targets** (Eq. 13);
-//! 4. **critic fit** (Eq. 14, first order, `M` epochs of `L` minibatches), data-parallel
-//!    inside the critic; it is deferred to the start of the next iteration (or to
-//!    [`Trainer::flush`]), which gives the same result as running it here;
+//! 4. **critic fit** (Eq. 14, first order, `M` epochs of `L` minibatches); it is deferred to
+//!    the next iteration (or to [`Trainer::flush`]), which gives the same result as running it
+//!    here, and there, on a pool of several threads, it runs on one thread beside that
+//!    iteration's rollouts (on one thread, before them);
 //! 5. **actor step** along Eq. 16, `(1 / nHσ) Σ Â ε` (zeroth order, Adam);
 //! 6. **observation statistics** merged from all workers, frozen for the next iteration;
 //! 7. **evaluation** (noise off) every `eval_every` iterations, and the report.
@@ -1006,8 +1007,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         // on its own, the others take workers, and this one joins them when the fit is done.
         // Measured against fitting first (data-parallel over the pool) and then rolling out,
         // on 2 threads: HalfCheetah linear and Hopper neural ran 10-30 % faster, Hopper with
-        // minibatches of 20 30 % faster, Hopper with minibatches of 320 about 3 % slower
-        // (docs/performance.md). Neither result depends on the schedule.
+        // minibatches of 20 30 % faster, Hopper with minibatches of 320 3-6 % slower
+        // (docs/performance.md). Neither result depends on the schedule. A failed fit does
+        // not stop the rollouts beside it; its error is reported after theirs.
         let pending = self.pending_fit.take();
         let overlap = rayon::current_num_threads() > 1 && pending.is_some();
         let (critic, fit_obs, fit_targets) = (&mut self.critic, &self.fit_obs, &self.fit_targets);
