@@ -1866,9 +1866,18 @@ mod tests {
         let one = run(1, false);
         for (threads, here) in [(2, false), (3, false), (2, true)] {
             let other = run(threads, here);
-            assert!(one.0 == other.0, "weights differ on {threads} threads ({here})");
-            assert_eq!(one.1, other.1, "losses differ on {threads} threads ({here})");
-            assert_eq!(one.2, other.2, "values differ on {threads} threads ({here})");
+            assert!(
+                one.0 == other.0,
+                "weights differ on {threads} threads ({here})"
+            );
+            assert_eq!(
+                one.1, other.1,
+                "losses differ on {threads} threads ({here})"
+            );
+            assert_eq!(
+                one.2, other.2,
+                "values differ on {threads} threads ({here})"
+            );
         }
     }
 

@@ -106,13 +106,20 @@ fn restart_episodes_starts_each_iteration_with_new_episodes() {
 
 #[test]
 fn resumed_run_equals_uninterrupted() {
-    for config in [zoac_config(5), es_config(5, 0.005)] {
+    let mut restarting = zoac_config(5);
+    if let Algorithm::Zoac(z) = &mut restarting.algorithm {
+        z.restart_episodes = true;
+    }
+    for (k, config) in [zoac_config(5), restarting, es_config(5, 0.005)]
+        .into_iter()
+        .enumerate()
+    {
         let mut full = Trainer::new(config.clone(), factory(), lin()).unwrap();
         for _ in 0..6 {
             full.iterate().unwrap();
         }
         let dir = std::env::temp_dir().join(format!(
-            "zoac-resume-{}-{}",
+            "zoac-resume-{}-{}-{k}",
             std::process::id(),
             config.algorithm.name()
         ));
