@@ -215,12 +215,7 @@ impl<T: Float> Adam<T> {
             return self.step(params, grad);
         }
         if let Some(index) = crate::error::first_non_finite(grad, block) {
-            let value = grad.get(index).and_then(|g| g.to_f64()).unwrap_or(f64::NAN);
-            return Err(Error::NonFinite {
-                what: "gradient",
-                index,
-                value,
-            });
+            return Err(non_finite_grad(grad, index));
         }
         let k = self.begin_step_unchecked(params, grad)?;
         params
@@ -267,15 +262,19 @@ fn check_finite_grad<T: Float>(grad: &[T]) -> Result<()> {
     if crate::error::all_finite(grad) {
         return Ok(());
     }
-    if let Some(index) = grad.iter().position(|g| !g.is_finite()) {
-        let value = grad.get(index).and_then(|g| g.to_f64()).unwrap_or(f64::NAN);
-        return Err(Error::NonFinite {
-            what: "gradient",
-            index,
-            value,
-        });
+    match grad.iter().position(|g| !g.is_finite()) {
+        Some(index) => Err(non_finite_grad(grad, index)),
+        None => Ok(()),
     }
-    Ok(())
+}
+
+/// The error for the non-finite gradient entry at `index`.
+fn non_finite_grad<T: Float>(grad: &[T], index: usize) -> Error {
+    Error::NonFinite {
+        what: "gradient",
+        index,
+        value: grad.get(index).and_then(|g| g.to_f64()).unwrap_or(f64::NAN),
+    }
 }
 
 /// The constants of one Adam step, applied element-wise.

@@ -352,7 +352,8 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     value_obs: Vec<f64>,
     value_out: Vec<f64>,
     /// `fit_obs` / `fit_targets` hold data of iteration `pending_fit` that the critic has not
-    /// been fitted to yet (the fit runs at the start of the next iteration, or at `flush`).
+    /// been fitted to yet (the fit runs in the next iteration, beside its rollouts on several
+    /// threads, or at `flush`).
     pending_fit: Option<u64>,
     /// Loss of a fit applied early by [`Trainer::flush`], reported by the next iteration as if
     /// the fit had overlapped it.
