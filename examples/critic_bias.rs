@@ -1,66 +1,31 @@
-//! The critic's bias during training (the paper's Fig. 6): V_w(s) − V^π(s) on evaluation
-//! trajectories, with V^π the discounted reward-to-go of the noise-free policy.
+//! The critic's bias during training (the paper's Fig. 6): V_w(s) − V^π(s) on the evaluation
+//! episodes, with V^π the discounted reward-to-go of the noise-free policy. The engine measures
+//! it at every evaluation of a ZOAC run with a critic (`IterReport::value_bias`, and the
+//! `value_bias` column of a `zoac train` run's metrics.csv); this example prints it.
 //!
-//! `cargo run --release --example critic_bias -- [Env-id] [steps] [every]`
-use zoac::core::{Critic, Env, TrainConfig, Trainer};
+//! `cargo run --release --example critic_bias -- [Env-id] [steps] [evaluate every k iterations]`
+//!
+//! For the figure at the paper's settings use the CLI runs of `scripts/table1.sh` and
+//! `zoac plot RUN... --metric value_bias` (docs/results.md).
+use zoac::core::{Env, TrainConfig, Trainer};
 use zoac::policies::{Linear, LinearConfig};
-use zoac::prelude::Policy;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let id = args.next().unwrap_or_else(|| "Hopper-v5".into());
     let steps: u64 = args.next().map_or(Ok(300_000), |s| s.parse())?;
-    let every: u64 = args.next().map_or(Ok(50), |s| s.parse())?;
+    let every: usize = args.next().map_or(Ok(10), |s| s.parse())?;
     let factory = zoac::envs::make(&id)?;
-    let mut env = factory.make()?;
+    let env = factory.make()?;
     let policy = Linear::new(env.obs_dim(), env.act_dim(), &LinearConfig::default())?;
-    let config = TrainConfig { eval_every: 0, ..TrainConfig::default() };
-    let gamma = 0.99;
+    let config = TrainConfig { eval_every: every, ..TrainConfig::default() };
     let mut t = Trainer::new(config, factory, policy)?;
-    println!("iteration,env_steps,episode_return,mean_bias,mean_abs_bias,mean_v_pi");
+    println!("iteration,env_steps,eval_return,value_bias,value_pi");
     while t.env_steps() < steps {
-        t.iterate()?;
-        if t.iteration() % every != 0 {
-            continue;
-        }
-        t.flush()?;
-        let mut p = t.policy()?;
-        let norm = t.normalizer().clone();
-        let (od, ad) = (env.obs_dim(), env.act_dim());
-        let (mut raw, mut action) = (vec![0.0; od], vec![0.0; ad]);
-        let (mut rows, mut rewards) = (Vec::new(), Vec::new());
-        env.reset(Some(1234), &mut raw)?;
-        loop {
-            let mut n = vec![0.0; od];
-            norm.normalize(&raw, &mut n)?;
-            rows.extend_from_slice(&n);
-            p.act(&n, &mut action)?;
-            let st = env.step(&action, &mut raw)?;
-            rewards.push(st.reward);
-            if st.done() {
-                break;
-            }
-        }
-        let mut v = vec![0.0; rewards.len()];
-        let mut critic = t.critic().ok_or("no critic")?.clone();
-        critic.values(&rows, &mut v)?;
-        // Discounted reward-to-go (a truncated episode's tail is not counted: a lower bound there).
-        let mut g = 0.0;
-        let mut vpi = vec![0.0; rewards.len()];
-        for i in (0..rewards.len()).rev() {
-            g = rewards[i] + gamma * g;
-            vpi[i] = g;
-        }
-        let n = rewards.len() as f64;
-        let bias: f64 = v.iter().zip(&vpi).map(|(a, b)| a - b).sum::<f64>() / n;
-        let abs: f64 = v.iter().zip(&vpi).map(|(a, b)| (a - b).abs()).sum::<f64>() / n;
-        let mean_vpi = vpi.iter().sum::<f64>() / n;
-        println!(
-            "{},{},{:.1},{bias:.2},{abs:.2},{mean_vpi:.2}",
-            t.iteration(),
-            t.env_steps(),
-            rewards.iter().sum::<f64>()
-        );
+        let r = t.iterate()?;
+        let Some(ret) = r.eval_return else { continue };
+        let show = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
+        println!("{},{},{ret:.1},{},{}", r.iteration, r.env_steps, show(r.value_bias), show(r.value_pi));
     }
     Ok(())
 }

@@ -78,7 +78,8 @@ enum Command {
         #[arg(long)]
         best: bool,
     },
-    /// Learning curves (evaluation return vs env steps; mean and 95 % interval per label).
+    /// Learning curves (evaluation return, or another metric, vs env steps; mean and 95 %
+    /// interval per label).
     Plot {
         /// Run directories.
         #[arg(required = true)]
@@ -89,6 +90,21 @@ enum Command {
         /// Title.
         #[arg(long)]
         title: Option<String>,
+        /// The metrics.csv column to draw: eval_return, value_bias (the critic's bias, the
+        /// paper's Fig. 6), value_pi, train_return or critic_loss.
+        #[arg(long, default_value = "eval_return")]
+        metric: String,
+        /// The shaded band: ci95 (95 % interval of the mean) or range (lowest to highest run;
+        /// readable with 2–3 runs, where the t interval is very wide).
+        #[arg(long, default_value = "ci95")]
+        band: String,
+        /// Label runs by directory name without `-seed<k>` instead of env, policy and
+        /// algorithm (for variants of one config, e.g. runs/fig4/N10-seed0).
+        #[arg(long)]
+        label_by_dir: bool,
+        /// Only rows with at most this many env steps.
+        #[arg(long)]
+        max_steps: Option<f64>,
     },
     /// The action map of a MountainCarContinuous policy over position × velocity, with trajectories.
     PlotPolicy {
@@ -260,7 +276,24 @@ fn run(cli: Cli) -> Result<()> {
             param_noise,
             best,
         } => evaluate::robustness(&run, trajectories, obs_noise, param_noise, best),
-        Command::Plot { runs, out, title } => plot::plot(&runs, &out, title.as_deref()),
+        Command::Plot {
+            runs,
+            out,
+            title,
+            metric,
+            band,
+            label_by_dir,
+            max_steps,
+        } => plot::Spread::parse(&band).and_then(|spread| {
+            let opts = plot::PlotOptions {
+                title,
+                metric,
+                spread,
+                label_by_dir,
+                max_steps,
+            };
+            plot::plot(&runs, &out, &opts)
+        }),
         Command::PlotPolicy {
             run,
             out,

@@ -142,8 +142,38 @@ pub struct Band {
     pub points: Vec<(f64, f64, f64, f64)>,
 }
 
-/// Mean and 95 % interval over `curves` on a common grid (the steps all runs reached).
-pub fn band(label: String, curves: &[Vec<(f64, f64)>]) -> Band {
+/// What the shaded region around a mean curve shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Spread {
+    /// The 95 % confidence interval of the mean (Student t; very wide for 2–3 runs).
+    Ci95,
+    /// The lowest and the highest run.
+    Range,
+}
+
+impl Spread {
+    /// From the command line's `--band` value.
+    ///
+    /// # Errors
+    /// [`CliError::Invalid`] for anything but `ci95` or `range`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "ci95" => Ok(Spread::Ci95),
+            "range" => Ok(Spread::Range),
+            _ => Err(CliError::invalid("--band", s, "ci95 or range")),
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Spread::Ci95 => "mean, 95 % interval over runs",
+            Spread::Range => "mean, lowest and highest run",
+        }
+    }
+}
+
+/// Mean and spread over `curves` on a common grid (the steps all runs reached).
+pub fn band(label: String, curves: &[Vec<(f64, f64)>], spread: Spread) -> Band {
     let lo = curves
         .iter()
         .filter_map(|c| c.first().map(|p| p.0))
@@ -164,7 +194,15 @@ pub fn band(label: String, curves: &[Vec<(f64, f64)>]) -> Band {
         .map(|x| {
             let ys: Vec<f64> = curves.iter().map(|c| interp(c, x)).collect();
             let (m, h) = mean_ci95(&ys);
-            (x, m, m - h, m + h)
+            match spread {
+                Spread::Ci95 => (x, m, m - h, m + h),
+                Spread::Range => (
+                    x,
+                    m,
+                    ys.iter().copied().fold(f64::INFINITY, f64::min),
+                    ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                ),
+            }
         })
         .collect();
     Band {
@@ -174,10 +212,22 @@ pub fn band(label: String, curves: &[Vec<(f64, f64)>]) -> Band {
     }
 }
 
-/// The `(env_steps, eval_return)` points of a run.
-fn eval_curve(dir: &Path) -> Result<Vec<(f64, f64)>> {
+/// The `metrics.csv` columns `zoac plot --metric` draws, with their axis names.
+pub const METRICS: [(&str, &str); 5] = [
+    ("eval_return", "evaluation return"),
+    (
+        "value_bias",
+        "critic bias V_w(s) - V^pi(s) (mean over evaluation states)",
+    ),
+    ("value_pi", "V^pi(s) (mean over evaluation states)"),
+    ("train_return", "training return (perturbed policies)"),
+    ("critic_loss", "critic loss"),
+];
+
+/// The `(env_steps, metric)` points of a run, rows without the metric skipped.
+fn metric_curve(dir: &Path, metric: &str) -> Result<Vec<(f64, f64)>> {
     let m = Metrics::load(dir)?;
-    let (sx, sy) = (m.column(dir, "env_steps")?, m.column(dir, "eval_return")?);
+    let (sx, sy) = (m.column(dir, "env_steps")?, m.column(dir, metric)?);
     let mut pts: Vec<(f64, f64)> = m
         .rows
         .iter()
@@ -192,7 +242,10 @@ fn eval_curve(dir: &Path) -> Result<Vec<(f64, f64)>> {
     if pts.is_empty() {
         return Err(CliError::run_dir(
             dir,
-            "no evaluation in metrics.csv (train longer or lower --eval-every)",
+            format!(
+                "no `{metric}` value in metrics.csv (train longer or lower --eval-every; \
+                 `value_bias` needs ZOAC with a critic and episodes that end or are long)"
+            ),
         ));
     }
     Ok(pts)
@@ -235,6 +288,7 @@ fn draw_curves<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     bands: &[Band],
     title: &str,
+    y_desc: &str,
 ) -> std::result::Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
@@ -271,7 +325,7 @@ fn draw_curves<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc("env steps")
-        .y_desc("evaluation return")
+        .y_desc(y_desc)
         .x_label_formatter(&|x| steps_label(*x))
         .label_style((FONT, 14))
         .draw()
@@ -308,13 +362,54 @@ fn draw_curves<DB: DrawingBackend>(
     root.present().map_err(e)
 }
 
-/// `zoac plot RUN... --out FILE`: evaluation return against env steps, the mean and 95 %
-/// interval over the runs sharing a label (`<env> <policy> <algo>`, or `labels`).
+/// What `zoac plot` draws, besides the runs and the output file.
+#[derive(Clone, Debug)]
+pub struct PlotOptions {
+    /// The title (default: the metric and the band).
+    pub title: Option<String>,
+    /// The `metrics.csv` column (see [`METRICS`]).
+    pub metric: String,
+    /// The shaded band.
+    pub spread: Spread,
+    /// Label runs by their directory name without a trailing `-seed<k>` (e.g. `N10-seed0` →
+    /// `N10`) instead of `<env> <policy> <algo>`, for variants of one config.
+    pub label_by_dir: bool,
+    /// Only rows with at most this many env steps.
+    pub max_steps: Option<f64>,
+}
+
+/// A run's label from its directory name: the name without a trailing `-seed<digits>`.
+fn dir_label(dir: &Path) -> String {
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| dir.display().to_string());
+    match name.rsplit_once("-seed") {
+        Some((head, k)) if !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()) => {
+            head.to_string()
+        }
+        _ => name,
+    }
+}
+
+/// `zoac plot RUN... --out FILE [--metric M] [--band B] [--label-by-dir] [--max-steps S]`: a
+/// `metrics.csv` column (default the evaluation return; see [`METRICS`]) against env steps,
+/// the mean and the band (95 % interval, or lowest to highest) over the runs sharing a label.
 ///
 /// # Errors
-/// Unreadable runs, runs without evaluations, a bad output name, drawing failures.
-pub fn plot(runs: &[std::path::PathBuf], out: &Path, title: Option<&str>) -> Result<()> {
+/// Unreadable runs, runs without the metric, an unknown metric, a bad output name, drawing
+/// failures.
+pub fn plot(runs: &[std::path::PathBuf], out: &Path, opts: &PlotOptions) -> Result<()> {
+    let (metric, spread) = (opts.metric.as_str(), opts.spread);
     let format = format_of(out)?;
+    let Some(&(_, y_desc)) = METRICS.iter().find(|m| m.0 == metric) else {
+        let known: Vec<&str> = METRICS.iter().map(|m| m.0).collect();
+        return Err(CliError::invalid(
+            "--metric",
+            metric,
+            &format!("one of {}", known.join(", ")),
+        ));
+    };
     if runs.is_empty() {
         return Err(CliError::invalid(
             "RUN",
@@ -324,27 +419,50 @@ pub fn plot(runs: &[std::path::PathBuf], out: &Path, title: Option<&str>) -> Res
     }
     let mut groups: Vec<(String, Vec<Curve>)> = Vec::new();
     for dir in runs {
-        let label = rundir::load_config(dir)?.label();
-        let curve = eval_curve(dir)?;
+        let label = if opts.label_by_dir {
+            dir_label(dir)
+        } else {
+            rundir::load_config(dir)?.label()
+        };
+        let mut curve = metric_curve(dir, metric)?;
+        if let Some(cap) = opts.max_steps {
+            curve.retain(|p| p.0 <= cap);
+            if curve.is_empty() {
+                return Err(CliError::run_dir(
+                    dir,
+                    format!("no `{metric}` value within {cap} env steps"),
+                ));
+            }
+        }
         match groups.iter_mut().find(|g| g.0 == label) {
             Some(g) => g.1.push(curve),
             None => groups.push((label, vec![curve])),
         }
     }
-    let bands: Vec<Band> = groups.into_iter().map(|(l, c)| band(l, &c)).collect();
+    let bands: Vec<Band> = groups
+        .into_iter()
+        .map(|(l, c)| band(l, &c, spread))
+        .collect();
     ensure_font(out)?;
-    let title = title.unwrap_or("learning curves (mean, 95 % interval over runs)");
+    let default_title = if metric == "eval_return" {
+        format!("learning curves ({})", spread.describe())
+    } else {
+        format!("{metric} ({})", spread.describe())
+    };
+    let title = opts.title.as_deref().unwrap_or(&default_title);
     let size = (1000, 640);
     match format {
         Format::Png => draw_curves(
             BitMapBackend::new(out, size).into_drawing_area(),
             &bands,
             title,
+            y_desc,
         ),
         Format::Svg => draw_curves(
             SVGBackend::new(out, size).into_drawing_area(),
             &bands,
             title,
+            y_desc,
         ),
     }
     .map_err(plot_err(out))?;
@@ -546,9 +664,30 @@ mod tests {
         assert_eq!(interp(&c, 15.0), 5.0);
         assert_eq!(interp(&c, -1.0), 0.0);
         assert_eq!(interp(&c, 99.0), 0.0);
-        let b = band("x".into(), &[c.to_vec(), vec![(0.0, 2.0), (20.0, 2.0)]]);
+        let b = band(
+            "x".into(),
+            &[c.to_vec(), vec![(0.0, 2.0), (20.0, 2.0)]],
+            Spread::Ci95,
+        );
         assert_eq!(b.points.len(), GRID);
         let mid = b.points[GRID / 2];
         assert!(mid.2 <= mid.1 && mid.1 <= mid.3);
+        // The range band: the two runs themselves. At x = 0 they are 0 and 2; at the grid's
+        // middle (x ≈ 10) the first is ≈ 10.
+        let r = band(
+            "x".into(),
+            &[c.to_vec(), vec![(0.0, 2.0), (20.0, 2.0)]],
+            Spread::Range,
+        );
+        assert_eq!(r.points[0], (0.0, 1.0, 0.0, 2.0));
+        let m = r.points[GRID / 2];
+        assert_eq!(m.2, 2.0);
+        assert!((m.3 - interp(&c, m.0)).abs() < 1e-12 && m.3 > 9.0);
+        assert!(matches!(Spread::parse("ci95"), Ok(Spread::Ci95)));
+        assert_eq!(dir_label(Path::new("runs/fig4/N10-seed0")), "N10");
+        assert_eq!(dir_label(Path::new("a/no-gae-seed12")), "no-gae");
+        assert_eq!(dir_label(Path::new("a/top-b")), "top-b");
+        assert_eq!(dir_label(Path::new("a/x-seed")), "x-seed");
+        assert!(Spread::parse("sd").is_err());
     }
 }

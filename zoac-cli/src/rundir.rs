@@ -22,8 +22,7 @@ pub const POLICY_BEST: &str = "policy_best.json";
 pub const SUMMARY: &str = "summary.json";
 
 /// The columns of `metrics.csv`.
-pub const METRICS_HEADER: &str =
-    "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,steps_per_s";
+pub const METRICS_HEADER: &str = "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,steps_per_s,value_bias,value_pi";
 
 /// The versions recorded in `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -105,7 +104,7 @@ pub fn metrics_row(r: &IterReport) -> String {
         0.0
     };
     format!(
-        "{},{},{},{},{},{},{},{}\n",
+        "{},{},{},{},{},{},{},{},{},{}\n",
         r.iteration,
         r.env_steps,
         r.wall_time_s,
@@ -113,7 +112,9 @@ pub fn metrics_row(r: &IterReport) -> String {
         opt(r.eval_return),
         opt(r.critic_loss),
         r.grad_norm,
-        sps
+        sps,
+        opt(r.value_bias),
+        opt(r.value_pi)
     )
 }
 

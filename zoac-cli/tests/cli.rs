@@ -77,16 +77,20 @@ fn quick_train_writes_the_whole_run_directory() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,steps_per_s"
+        "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,steps_per_s,\
+         value_bias,value_pi"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 5, "6400 steps at 1280 per iteration");
     for (i, r) in rows.iter().enumerate() {
-        assert_eq!(r.len(), 8);
+        assert_eq!(r.len(), 10);
         assert_eq!(r[0], (i + 1).to_string());
         assert_eq!(r[1], (1280 * (i + 1)).to_string());
         // Evaluated every 2 iterations, empty otherwise.
         assert_eq!(r[4].is_empty(), (i + 1) % 2 != 0, "row {i}: {r:?}");
+        // Pendulum's 200-step episodes all end at the time limit, and with γ = 0.99 no state
+        // is 459 steps before it: the critic's bias has no state to be measured on.
+        assert!(r[8].is_empty() && r[9].is_empty(), "row {i}: {r:?}");
     }
     let s = json(&run.join("summary.json"));
     assert_eq!(s["env_steps"], 6400);
@@ -154,6 +158,35 @@ fn quick_train_writes_the_whole_run_directory() {
     }
     let svg = std::fs::read_to_string(d.join("curves.svg")).unwrap();
     assert!(svg.contains("Pendulum-v1 linear zoac (n=2)"));
+    // Another column; one these runs have no value of; one that does not exist.
+    let out = d.join("loss.svg");
+    run_ok(
+        zoac()
+            .arg("plot")
+            .arg(&run)
+            .args(["--metric", "critic_loss", "--out"])
+            .arg(&out),
+    );
+    assert!(
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .contains("critic loss")
+    );
+    for (metric, needle) in [
+        ("value_bias", "no `value_bias` value"),
+        ("loss", "--metric"),
+    ] {
+        let o = zoac()
+            .arg("plot")
+            .arg(&run)
+            .args(["--metric", metric, "--out"])
+            .arg(d.join("x.svg"))
+            .output()
+            .unwrap();
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{metric}: {err}");
+    }
     std::fs::remove_dir_all(&d).ok();
 }
 

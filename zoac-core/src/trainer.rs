@@ -63,6 +63,18 @@ pub struct IterReport {
     pub train_return: Option<f64>,
     /// Mean deterministic evaluation return, when evaluated this iteration.
     pub eval_return: Option<f64>,
+    /// The critic's bias on this evaluation's episodes (the paper's Fig. 6): the mean over
+    /// their states of `V_w(s) − V^π(s)`, with `V^π(s)` the discounted reward-to-go of the
+    /// noise-free policy along the episode and `V_w` the critic after its fit on this
+    /// iteration's data. States of an episode cut off by its time limit count only while the
+    /// rewards after the cut would weigh at most [`BIAS_TAIL`] (with γ = 0.99 all but the
+    /// last 458); a terminated episode counts every state. ZOAC with a critic only; `None`
+    /// without an evaluation or when no state counts.
+    #[serde(default)]
+    pub value_bias: Option<f64>,
+    /// The mean `V^π(s)` over the same states, for scale.
+    #[serde(default)]
+    pub value_pi: Option<f64>,
     /// Critic loss (last epoch) of the fit completed during this iteration: the fit on the
     /// previous iteration's data, which overlaps this iteration's rollouts (ZOAC with a critic).
     pub critic_loss: Option<f64>,
@@ -255,6 +267,44 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 struct EvalSlot<E, P> {
     env: E,
     policy: P,
+    /// The last episode, when recorded for the critic's bias: normalized observations (one row
+    /// per step), rewards, whether it terminated, and the critic's values of its states.
+    record: EpisodeRecord,
+    values: Vec<f64>,
+}
+
+/// One recorded evaluation episode (reused between evaluations).
+#[derive(Debug, Default)]
+struct EpisodeRecord {
+    obs: Vec<f64>,
+    rewards: Vec<f64>,
+    terminated: bool,
+}
+
+/// The critic's bias on the evaluation episodes (the paper's Fig. 6), see
+/// [`IterReport::value_bias`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ValueBias {
+    mean_diff: f64,
+    mean_value_pi: f64,
+}
+
+/// The part of the discounted future that an episode cut off by its time limit may leave out:
+/// a state of such an episode counts towards the critic's bias only if the rewards after the
+/// cut weigh at most this (γ^k ≤ `BIAS_TAIL`, k the steps it saw before the cut).
+pub const BIAS_TAIL: f64 = 0.01;
+
+/// The fewest steps before a time-limit cut for which γ^k ≤ [`BIAS_TAIL`] (`usize::MAX` when
+/// γ is too close to 1 for that within a million steps).
+fn bias_horizon(gamma: f64) -> usize {
+    let mut w = 1.0;
+    for k in 0..1_000_000usize {
+        if w <= BIAS_TAIL {
+            return k;
+        }
+        w *= gamma;
+    }
+    usize::MAX
 }
 
 /// Options for [`run_episode`]: noise for robustness tests.
@@ -278,18 +328,40 @@ pub fn run_episode<E: Env + ?Sized, P: Policy + ?Sized>(
     normalizer: &ObsNormalizer,
     seed: u64,
     max_steps: usize,
+    noise: EpisodeNoise<'_>,
+) -> Result<(f64, usize)> {
+    run_episode_recorded(env, policy, normalizer, seed, max_steps, noise, None)
+}
+
+/// [`run_episode`], optionally keeping the episode's normalized observations (before any
+/// observation noise) and rewards.
+fn run_episode_recorded<E: Env + ?Sized, P: Policy + ?Sized>(
+    env: &mut E,
+    policy: &mut P,
+    normalizer: &ObsNormalizer,
+    seed: u64,
+    max_steps: usize,
     mut noise: EpisodeNoise<'_>,
+    mut record: Option<&mut EpisodeRecord>,
 ) -> Result<(f64, usize)> {
     let (od, ad) = (env.obs_dim(), env.act_dim());
     check_len("normalizer", od, normalizer.dim())?;
     let (mut raw, mut norm, mut action) = (vec![0.0; od], vec![0.0; od], vec![0.0; ad]);
     env.reset(Some(seed), &mut raw)?;
     policy.reset();
+    if let Some(r) = record.as_deref_mut() {
+        r.obs.clear();
+        r.rewards.clear();
+        r.terminated = false;
+    }
     let gauss = rand_distr::StandardNormal;
     let mut ret = 0.0;
     for t in 0..max_steps {
         check_finite("observation", &raw)?;
         normalizer.normalize(&raw, &mut norm)?;
+        if let Some(r) = record.as_deref_mut() {
+            r.obs.extend_from_slice(&norm);
+        }
         if noise.obs_std > 0.0
             && let Some(rng) = noise.rng.as_deref_mut()
         {
@@ -309,6 +381,10 @@ pub fn run_episode<E: Env + ?Sized, P: Policy + ?Sized>(
             });
         }
         ret += st.reward;
+        if let Some(r) = record.as_deref_mut() {
+            r.rewards.push(st.reward);
+            r.terminated = st.terminated;
+        }
         if st.done() {
             return Ok((ret, t + 1));
         }
@@ -680,6 +756,11 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// # Errors
     /// Task or policy failures.
     pub fn evaluate(&mut self) -> Result<Vec<f64>> {
+        self.evaluate_episodes(false)
+    }
+
+    /// [`Trainer::evaluate`], recording each episode in its slot when `record` is set.
+    fn evaluate_episodes(&mut self, record: bool) -> Result<Vec<f64>> {
         let all = self.config.eval_episodes;
         let mine = block(all, self.comm.size(), self.comm.rank());
         let k = mine.len();
@@ -688,6 +769,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             self.eval_slots.push(EvalSlot {
                 env,
                 policy: self.template.clone(),
+                record: EpisodeRecord::default(),
+                values: Vec::new(),
             });
         }
         let (seed, theta, normalizer, max_steps) = (
@@ -702,13 +785,14 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             .map(|(j, slot)| {
                 slot.policy.set_params(theta)?;
                 let s = derive_seed(seed, Stream::EvalReset, (mine.start + j) as u64, 0, 0);
-                run_episode(
+                run_episode_recorded(
                     &mut slot.env,
                     &mut slot.policy,
                     normalizer,
                     s,
                     max_steps,
                     EpisodeNoise::default(),
+                    record.then_some(&mut slot.record),
                 )
                 .map(|r| r.0)
             })
@@ -778,6 +862,59 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         self.comm_bytes += (self.xbuf.len() + self.xout.len()) as u64;
         self.comm_time_s += t0.elapsed().as_secs_f64();
         Ok(())
+    }
+
+    /// The critic's bias on the episodes just recorded by `evaluate_episodes(true)`: per
+    /// episode the sums of `V_w − V^π` and `V^π` over its counted states and their count,
+    /// gathered over the ranks in seed order, then the state-weighted means.
+    fn value_bias(&mut self, gamma: f64) -> Result<Option<ValueBias>> {
+        let all = self.config.eval_episodes;
+        let k = block(all, self.comm.size(), self.comm.rank()).len();
+        let horizon = bias_horizon(gamma);
+        let Some(critic) = self.critic.as_mut() else {
+            return Ok(None);
+        };
+        let (mut diffs, mut vpis, mut counts) = (
+            Vec::with_capacity(k),
+            Vec::with_capacity(k),
+            Vec::with_capacity(k),
+        );
+        for slot in &mut self.eval_slots[..k] {
+            let rec = &slot.record;
+            let n = rec.rewards.len();
+            slot.values.clear();
+            slot.values.resize(n, 0.0);
+            critic.values(&rec.obs, &mut slot.values)?;
+            let counted = if rec.terminated {
+                n
+            } else {
+                (n + 1).saturating_sub(horizon)
+            };
+            let (mut g, mut diff, mut vpi) = (0.0, 0.0, 0.0);
+            for t in (0..n).rev() {
+                g = rec.rewards[t] + gamma * g;
+                if t < counted {
+                    diff += slot.values[t] - g;
+                    vpi += g;
+                }
+            }
+            diffs.push(diff);
+            vpis.push(vpi);
+            counts.push(counted as f64);
+        }
+        let diffs = self.gather_returns(diffs, all)?;
+        let vpis = self.gather_returns(vpis, all)?;
+        let counts = self.gather_returns(counts, all)?;
+        let total: f64 = counts.iter().sum();
+        if total <= 0.0 {
+            return Ok(None);
+        }
+        let bias = ValueBias {
+            mean_diff: diffs.iter().sum::<f64>() / total,
+            mean_value_pi: vpis.iter().sum::<f64>() / total,
+        };
+        check_finite("critic bias", &[bias.mean_diff, bias.mean_value_pi])?;
+        Ok(Some(bias))
     }
 
     fn gather_returns(&mut self, local: Vec<f64>, all: usize) -> Result<Vec<f64>> {
@@ -942,10 +1079,23 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         );
         self.env_steps += iter_steps;
         self.iteration += 1;
+        let mut bias = None;
         let eval_return = if self.config.eval_every > 0
             && self.iteration.is_multiple_of(self.config.eval_every as u64)
         {
-            let rets = self.evaluate()?;
+            // The critic's bias needs the critic fitted on this iteration's data: the pending
+            // fit runs now instead of beside the next rollouts (the same result either way).
+            let gamma = match &self.config.algorithm {
+                Algorithm::Zoac(z) if self.critic.is_some() => Some(z.gamma),
+                _ => None,
+            };
+            if gamma.is_some() {
+                self.flush()?;
+            }
+            let rets = self.evaluate_episodes(gamma.is_some())?;
+            if let Some(g) = gamma {
+                bias = self.value_bias(g)?;
+            }
             let mean = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
             if self.best_eval.is_none_or(|b| mean > b) {
                 self.best_eval = Some(mean);
@@ -962,6 +1112,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             iter_steps,
             train_return: (completed > 0).then(|| ret_sum / completed as f64),
             eval_return,
+            value_bias: bias.map(|b| b.mean_diff),
+            value_pi: bias.map(|b| b.mean_value_pi),
             critic_loss,
             grad_norm,
             wall_time_s: self.wall_time_s(),

@@ -283,3 +283,119 @@ impl zoac_core::Env for WideEnv {
         })
     }
 }
+
+/// ZOAC with γ = 0.5 (so a state 7 steps before the 40-step time limit already counts towards
+/// the critic's bias: 0.5⁷ ≤ 0.01 < 0.5⁶), evaluated every iteration.
+fn bias_config() -> TrainConfig {
+    let mut c = zoac_config(5);
+    if let Algorithm::Zoac(z) = &mut c.algorithm {
+        z.gamma = 0.5;
+    }
+    c.eval_every = 1;
+    c
+}
+
+#[test]
+fn critic_bias_equals_a_direct_computation() {
+    use zoac_core::seed::{Stream, derive_seed};
+    use zoac_core::{Critic, Env, Policy};
+    let c = bias_config();
+    let gamma: f64 = 0.5;
+    let mut t = Trainer::new(c.clone(), factory(), lin()).unwrap();
+    let mut seen = 0;
+    for _ in 0..5 {
+        let r = t.iterate().unwrap();
+        // The engine flushed the fit on this iteration's data before evaluating.
+        assert_eq!(t.flush().unwrap(), None);
+        let mut critic = t.critic().unwrap().clone();
+        let mut policy = t.policy().unwrap();
+        let norm = t.normalizer().clone();
+        // Replay the evaluation episodes (their seeds are the engine's evaluation seeds).
+        let (mut diff, mut vpi, mut count) = (0.0, 0.0, 0usize);
+        let mut rets = Vec::new();
+        for j in 0..c.eval_episodes {
+            let mut env = Reach::new(40);
+            let (mut raw, mut x, mut a) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 2]);
+            env.reset(
+                Some(derive_seed(c.seed, Stream::EvalReset, j as u64, 0, 0)),
+                &mut raw,
+            )
+            .unwrap();
+            let (mut states, mut rewards) = (Vec::new(), Vec::new());
+            let terminated = loop {
+                norm.normalize(&raw, &mut x).unwrap();
+                states.extend_from_slice(&x);
+                policy.act(&x, &mut a).unwrap();
+                let st = env.step(&a, &mut raw).unwrap();
+                rewards.push(st.reward);
+                if st.done() {
+                    break st.terminated;
+                }
+            };
+            rets.push(rewards.iter().sum::<f64>());
+            let n = rewards.len();
+            let mut v = vec![0.0; n];
+            critic.values(&states, &mut v).unwrap();
+            for s in 0..n {
+                // V^π by the definition, forward: Σ_k γ^k r_{s+k} over the episode.
+                let g: f64 = (s..n)
+                    .map(|k| gamma.powi((k - s) as i32) * rewards[k])
+                    .sum();
+                // A truncated episode's state counts when the unseen rewards weigh ≤ 1 %.
+                if terminated || gamma.powi((n - s) as i32) <= 0.01 {
+                    diff += v[s] - g;
+                    vpi += g;
+                    count += 1;
+                }
+            }
+        }
+        let mean = rets.iter().sum::<f64>() / rets.len() as f64;
+        assert!(
+            (r.eval_return.unwrap() - mean).abs() < 1e-9,
+            "the replay is the evaluation"
+        );
+        assert!(count > 0);
+        let (bias, value) = (r.value_bias.unwrap(), r.value_pi.unwrap());
+        assert!(
+            (bias - diff / count as f64).abs() < 1e-9,
+            "{bias} vs {}",
+            diff / count as f64
+        );
+        assert!((value - vpi / count as f64).abs() < 1e-9);
+        seen += 1;
+    }
+    assert_eq!(seen, 5);
+    // γ = 0.99 and 40-step episodes that (almost) never terminate: no state's value is known
+    // to 1 %, so there is no bias to report rather than a wrong one.
+    let mut c99 = c.clone();
+    if let Algorithm::Zoac(z) = &mut c99.algorithm {
+        z.gamma = 0.99;
+    }
+    let mut t = Trainer::new(c99, factory(), lin()).unwrap();
+    let r = t.iterate().unwrap();
+    assert!(r.eval_return.is_some());
+    assert_eq!((r.value_bias, r.value_pi), (None, None));
+    // No critic, no bias.
+    let mut es = es_config(1, 0.0);
+    es.eval_every = 1;
+    let mut t = Trainer::new(es, factory(), lin()).unwrap();
+    let r = t.iterate().unwrap();
+    assert!(r.eval_return.is_some() && r.value_bias.is_none());
+}
+
+#[test]
+fn evaluating_does_not_change_the_training() {
+    let with = bias_config();
+    let mut without = with.clone();
+    without.eval_every = 0;
+    for threads in [1, 2] {
+        let (ta, ra) = run_iters(&with, threads, 6);
+        let (tb, rb) = run_iters(&without, threads, 6);
+        assert_eq!(ta, tb, "θ on {threads} threads");
+        for (a, b) in ra.iter().zip(&rb) {
+            assert!(a.eval_return.is_some() && a.value_bias.is_some());
+            assert_eq!(a.critic_loss, b.critic_loss);
+            assert_eq!(a.train_return, b.train_return);
+        }
+    }
+}
