@@ -96,7 +96,20 @@ pub(crate) fn dense(w: &[f64], b: Option<&[f64]>, x: &[f64], out: &mut [f64]) {
     if n == 0 {
         out.iter_mut().for_each(|o| *o = 0.0);
     } else {
-        for (o, row) in out.iter_mut().zip(w.chunks_exact(n)) {
+        // Four rows at a time share the loads of `x` and keep four independent chains of
+        // adds in flight; each row's sum is still `dot`'s, operation for operation.
+        let mut rows = w.chunks_exact(n);
+        let mut outs = out.chunks_exact_mut(4);
+        for o4 in &mut outs {
+            let (Some(r0), Some(r1), Some(r2), Some(r3)) =
+                (rows.next(), rows.next(), rows.next(), rows.next())
+            else {
+                break;
+            };
+            let d = dot4([r0, r1, r2, r3], x);
+            o4.copy_from_slice(&d);
+        }
+        for (o, row) in outs.into_remainder().iter_mut().zip(rows) {
             *o = dot(row, x);
         }
     }
@@ -125,6 +138,44 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
         }
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// [`dot`] of four rows with the same `x`, each computed exactly as `dot` computes it.
+#[inline]
+fn dot4(rows: [&[f64]; 4], x: &[f64]) -> [f64; 4] {
+    let [r0, r1, r2, r3] = rows;
+    let mut a0 = [0.0f64; 4];
+    let mut a1 = [0.0f64; 4];
+    let mut a2 = [0.0f64; 4];
+    let mut a3 = [0.0f64; 4];
+    let cx = x.chunks_exact(4);
+    let (c0, c1, c2, c3) = (
+        r0.chunks_exact(4),
+        r1.chunks_exact(4),
+        r2.chunks_exact(4),
+        r3.chunks_exact(4),
+    );
+    let tails = [
+        c0.remainder(),
+        c1.remainder(),
+        c2.remainder(),
+        c3.remainder(),
+    ];
+    let xt = cx.remainder();
+    for ((((xc, w0), w1), w2), w3) in cx.zip(c0).zip(c1).zip(c2).zip(c3) {
+        for k in 0..4 {
+            a0[k] += w0[k] * xc[k];
+            a1[k] += w1[k] * xc[k];
+            a2[k] += w2[k] * xc[k];
+            a3[k] += w3[k] * xc[k];
+        }
+    }
+    let mut out = [0.0; 4];
+    for ((o, a), t) in out.iter_mut().zip([a0, a1, a2, a3]).zip(tails) {
+        let tail: f64 = t.iter().zip(xt).map(|(w, v)| w * v).sum();
+        *o = (a[0] + a[1]) + (a[2] + a[3]) + tail;
+    }
+    out
 }
 
 /// Epsilon in the LayerNorm denominator (PyTorch's default).
@@ -198,6 +249,35 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use zoac_core::seed::ZRng;
+
+    #[test]
+    fn dense_is_dot_per_row_bit_for_bit() {
+        // The blocked rows must round exactly as `dot` does, for every length (tails 0-3)
+        // and row count (remainders 0-3), with magnitudes that make the order matter.
+        use rand::RngExt;
+        let mut rng = ZRng::seed_from_u64(9);
+        for n in 0..=19 {
+            for m in 0..=10 {
+                let w: Vec<f64> = (0..m * n)
+                    .map(|_| rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-8..8)))
+                    .collect();
+                let x: Vec<f64> = (0..n)
+                    .map(|_| rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-8..8)))
+                    .collect();
+                let b: Vec<f64> = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let mut out = vec![f64::NAN; m];
+                dense(&w, Some(&b), &x, &mut out);
+                for (i, o) in out.iter().enumerate() {
+                    let want = if n == 0 {
+                        0.0
+                    } else {
+                        dot(&w[i * n..(i + 1) * n], &x)
+                    } + b[i];
+                    assert_eq!(o.to_bits(), want.to_bits(), "n = {n}, m = {m}, row {i}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn orthogonal_rows_and_columns() {
