@@ -6,9 +6,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 SEEDS="${1:-0}"
-scripts/setup-mujoco.sh >/dev/null
-BIN="${ZOAC_BIN:-}"
-if [ -z "$BIN" ]; then cargo build --release --quiet -p zoac-cli; BIN=target/release/zoac; fi
+. scripts/zoac-bin.sh
 mkdir -p runs/fig4
 for n in 5 10 20 50; do
   cfg="runs/fig4/halfcheetah-N$n.toml"

@@ -10,9 +10,7 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 STEPS="${1:-1000000}"
 SEEDS="${2:-0}"
-scripts/setup-mujoco.sh >/dev/null
-BIN="${ZOAC_BIN:-}"
-if [ -z "$BIN" ]; then cargo build --release --quiet -p zoac-cli; BIN=target/release/zoac; fi
+. scripts/zoac-bin.sh
 mkdir -p runs/fig5
 lin=configs/zoac-hopper-linear.toml
 neu=configs/zoac-hopper-neural.toml

@@ -14,9 +14,7 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 TASKS="${1:-halfcheetah hopper}"
 SEEDS="${2:-0 1}"
-scripts/setup-mujoco.sh >/dev/null
-BIN="${ZOAC_BIN:-}"
-if [ -z "$BIN" ]; then cargo build --release --quiet -p zoac-cli; BIN=target/release/zoac; fi
+. scripts/zoac-bin.sh
 mkdir -p runs/fig7
 for t in $TASKS; do
   for p in toeplitz mlp128 quantized4; do

@@ -14,13 +14,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 METHODS="${1:-zoac-linear zoac-neural ars es}"
 TASKS="${2:-idp hopper halfcheetah}"
 SEEDS="${3:-0 1 2}"
-scripts/setup-mujoco.sh >/dev/null
-# ZOAC_BIN: a prebuilt zoac binary (default: build this checkout's).
-BIN="${ZOAC_BIN:-}"
-if [ -z "$BIN" ]; then
-  cargo build --release --quiet -p zoac-cli
-  BIN=target/release/zoac
-fi
+. scripts/zoac-bin.sh  # ZOAC_BIN: a prebuilt zoac binary (default: build this checkout's)
 config_for() { # method task -> config file
   case "$1" in
     zoac-linear) echo "configs/zoac-$2-linear.toml" ;;
