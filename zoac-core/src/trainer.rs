@@ -866,7 +866,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
 
     /// The critic's bias on the episodes just recorded by `evaluate_episodes(true)`: per
     /// episode the sums of `V_w − V^π` and `V^π` over its counted states and their count,
-    /// gathered over the ranks in seed order, then the state-weighted means.
+    /// gathered over the ranks in seed order (one exchange), then the state-weighted means.
     fn value_bias(&mut self, gamma: f64) -> Result<Option<ValueBias>> {
         let all = self.config.eval_episodes;
         let k = block(all, self.comm.size(), self.comm.rank()).len();
@@ -874,11 +874,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let Some(critic) = self.critic.as_mut() else {
             return Ok(None);
         };
-        let (mut diffs, mut vpis, mut counts) = (
-            Vec::with_capacity(k),
-            Vec::with_capacity(k),
-            Vec::with_capacity(k),
-        );
+        // Per episode: (Σ V_w − V^π, Σ V^π, counted states).
+        let mut sums = Vec::with_capacity(3 * k);
         for slot in &mut self.eval_slots[..k] {
             let rec = &slot.record;
             let n = rec.rewards.len();
@@ -898,20 +895,21 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                     vpi += g;
                 }
             }
-            diffs.push(diff);
-            vpis.push(vpi);
-            counts.push(counted as f64);
+            sums.extend([diff, vpi, counted as f64]);
         }
-        let diffs = self.gather_returns(diffs, all)?;
-        let vpis = self.gather_returns(vpis, all)?;
-        let counts = self.gather_returns(counts, all)?;
-        let total: f64 = counts.iter().sum();
+        let sums = self.gather_returns(sums, 3 * all)?;
+        let (mut diff, mut vpi, mut total) = (0.0, 0.0, 0.0);
+        for e in sums.chunks_exact(3) {
+            diff += e[0];
+            vpi += e[1];
+            total += e[2];
+        }
         if total <= 0.0 {
             return Ok(None);
         }
         let bias = ValueBias {
-            mean_diff: diffs.iter().sum::<f64>() / total,
-            mean_value_pi: vpis.iter().sum::<f64>() / total,
+            mean_diff: diff / total,
+            mean_value_pi: vpi / total,
         };
         check_finite("critic bias", &[bias.mean_diff, bias.mean_value_pi])?;
         Ok(Some(bias))
