@@ -11,11 +11,13 @@
 //!    seed, same iterations, tasks wrapped in a recorder) logs every episode's reset state and
 //!    actions, and the threads replay random episodes (resets untimed). For reference also
 //!    uniform random ctrl (resets when Hopper is unhealthy, or every 1000 steps);
-//! 2. **G**: nalgebra's `gemm` in f32 at the critic's shapes and strides (the five products of
-//!    a (256, 256) critic's forward and backward pass at its real minibatch size), one product
-//!    per thread at once (nalgebra's `matrixmultiply` is built without its `threading` feature,
-//!    so one `gemm` uses one core); G = the best shape's GFLOP/s summed over threads, and the
-//!    flop-weighted rate of the whole mix for reference;
+//! 2. **G**: the best f32 matrix-product rate at the critic's shapes and strides (the five
+//!    products of a (256, 256) critic's forward and backward pass at its real minibatch size):
+//!    per shape the better of nalgebra's `gemm` (matrixmultiply) and, where it applies (`A`
+//!    column-major) and the CPU has AVX-512, the critic's own kernel (`zoac_core::simd`), one
+//!    product per thread at once (nalgebra's `matrixmultiply` is built without its `threading`
+//!    feature, so one `gemm` uses one core); G = the best shape's GFLOP/s summed over threads,
+//!    and the flop-weighted rate of the whole mix for reference;
 //! 3. **F**: critic flops per env step, `F = f_fwd + M · f_fit` with
 //!    `f_fwd = MlpCritic::flops_per_sample_forward` (the value pass over every visited state)
 //!    and `f_fit = MlpCritic::flops_per_sample_fit` (forward products + weight gradients
@@ -463,21 +465,33 @@ fn gemm_times(pool: &ThreadPool, shape: Shape) -> Vec<f64> {
         let (brs, bcs) = if b_t { (n, 1) } else { (1, k) };
         // Enough products per repetition to last ~2 ms.
         let per = ((2e-3 * 50e9 / shape.flops()) as usize).max(1);
-        let mut ts = Vec::with_capacity(GEMM_REPS);
-        for rep in 0..=GEMM_REPS {
-            let t = Instant::now();
-            for _ in 0..per {
-                let av = DMatrixView::from_slice_with_strides(&a, m, k, ars, acs);
-                let bv = DMatrixView::from_slice_with_strides(&b, k, n, brs, bcs);
-                DMatrixViewMut::from_slice(&mut c, m, n).gemm(1.0, &av, &bv, 0.0);
-                black_box(&mut c);
+        let mut best = f64::INFINITY;
+        // nalgebra's gemm (matrixmultiply), then — where it applies (A column-major) — the
+        // critic's own AVX-512 kernel: G is the best rate either reaches.
+        let kernel = !a_t && zoac_core::simd::available();
+        for own in [false, true] {
+            if own && !kernel {
+                continue;
             }
-            if rep > 0 {
-                ts.push(t.elapsed().as_secs_f64() / per as f64);
+            for rep in 0..=GEMM_REPS {
+                let t = Instant::now();
+                for _ in 0..per {
+                    if own {
+                        zoac_core::simd::gemm_f32(&mut c, m, n, k, &a, m, &b, brs, bcs);
+                    } else {
+                        let av = DMatrixView::from_slice_with_strides(&a, m, k, ars, acs);
+                        let bv = DMatrixView::from_slice_with_strides(&b, k, n, brs, bcs);
+                        DMatrixViewMut::from_slice(&mut c, m, n).gemm(1.0, &av, &bv, 0.0);
+                    }
+                    black_box(&mut c);
+                }
+                if rep > 0 {
+                    // The best repetition: the product's own speed, without preemption.
+                    best = best.min(t.elapsed().as_secs_f64() / per as f64);
+                }
             }
         }
-        // The best repetition: the product's own speed, without preemption by other load.
-        ts.iter().copied().fold(f64::INFINITY, f64::min)
+        best
     })
 }
 
@@ -1369,7 +1383,7 @@ fn main() -> BoxResult<()> {
              the threads replay random episodes of it (resets untimed), so the physics is \
              bit-for-bit the trained trajectories. In brackets: uniform random ctrl instead, \
              resets when Hopper is unhealthy or every 1000 steps.\n\
-             - G: nalgebra `gemm` (f32) at the critic's five product shapes and strides at its \
+             - G: the better of nalgebra `gemm` (f32) and the critic's own AVX-512 kernel (where `A` is column-major) at the critic's five product shapes and strides at its \
              minibatch size (`W1·X`, `W2·A1`, `δ2·A1ᵀ`, `W2ᵀ·δ2`, `δ1·Xᵀ`), one product per \
              thread at once, best repetition: nalgebra's `matrixmultiply` is built without its \
              `threading` feature, so one `gemm` uses one core and G on 2 threads is two \

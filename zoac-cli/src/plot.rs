@@ -407,7 +407,7 @@ pub fn plot(runs: &[std::path::PathBuf], out: &Path, opts: &PlotOptions) -> Resu
         return Err(CliError::invalid(
             "--metric",
             metric,
-            &format!("one of {}", known.join(", ")),
+            format!("one of {}", known.join(", ")),
         ));
     };
     if runs.is_empty() {

@@ -171,6 +171,35 @@ where
     (gflop / t.median, gflop / t.cpu)
 }
 
+/// The critic's own AVX-512 product (`zoac_core::simd::gemm_f32`, bit-identical to
+/// matrixmultiply) against nalgebra's `gemm` at the same shape, `A` column-major, `B`
+/// column-major or (`b_t`) read transposed; wall median µs and GFLOP/s of each.
+fn bench_kernel(label: &str, m: usize, k: usize, n: usize, b_t: bool) {
+    let a: Vec<f32> = (0..m * k).map(|i| ((i * 7) % 13) as f32 / 13.0).collect();
+    let b: Vec<f32> = (0..k * n).map(|i| ((i * 3) % 11) as f32 / 11.0).collect();
+    let mut c = vec![0.0f32; m * n];
+    let (rsb, csb) = if b_t { (n, 1) } else { (1, k) };
+    let own = time(9, || {
+        zoac_core::simd::gemm_f32(&mut c, m, n, k, &a, m, &b, rsb, csb);
+        black_box(&c);
+    });
+    let mm = time(9, || {
+        let av = DMatrixView::from_slice_with_strides(&a, m, k, 1, m);
+        let bv = DMatrixView::from_slice_with_strides(&b, k, n, rsb, csb);
+        nalgebra::DMatrixViewMut::from_slice(&mut c, m, n).gemm(1.0, &av, &bv, 0.0);
+        black_box(&c);
+    });
+    let gflop = 2.0 * (m * k * n) as f64 / 1e9;
+    println!(
+        "{label:<26} {m:>5}×{k:>4}×{n:>5}  kernel {:>7.1} µs {:>6.1} GFLOP/s | gemm {:>7.1} µs {:>6.1} GFLOP/s | {:.2}×",
+        own.median * 1e6,
+        gflop / own.median,
+        mm.median * 1e6,
+        gflop / mm.median,
+        mm.median / own.median
+    );
+}
+
 /// (median, best) ns per element of `f` over a 256 × 320 buffer.
 fn bench_elementwise<T: Copy + Default>(label: &str, xs: &[T], f: impl Fn(T) -> T) {
     let mut ys = vec![T::default(); xs.len()];
@@ -243,6 +272,33 @@ fn main() {
     bench_gemm::<f64>("f64 W·A", 256, 256, 320, false, false);
     bench_gemm::<f64>("f64 δ·Aᵀ (strided B)", 256, 320, 256, false, true);
     bench_gemm::<f64>("f64 Wᵀ·δ (strided A)", 256, 256, 320, true, false);
+    println!();
+    if zoac_core::simd::available() {
+        println!(
+            "(d) the critic's AVX-512 kernel (A read in place, no packing) vs nalgebra gemm, f32, wall medians"
+        );
+        for batch in [20, 107, 320] {
+            bench_kernel(&format!("W·A batch {batch}"), 256, 256, batch, false);
+            bench_kernel(&format!("δ·Aᵀ batch {batch}"), 256, batch, 256, true);
+            bench_kernel(
+                &format!("W·X (Hopper) batch {batch}"),
+                256,
+                11,
+                batch,
+                false,
+            );
+            bench_kernel(
+                &format!("δ·Xᵀ (Hopper) batch {batch}"),
+                256,
+                batch,
+                11,
+                true,
+            );
+        }
+        bench_kernel("W·A values chunk", 256, 256, 512, false);
+    } else {
+        println!("(d) no AVX-512 on this CPU: the critic uses nalgebra's gemm only");
+    }
     println!();
     println!(
         "critic fit GFLOP/s / G (f32 256×256×320), wall medians and on-CPU medians: Hopper {:.0} % / {:.0} %, HalfCheetah {:.0} % / {:.0} %, Ant {:.0} % / {:.0} %",

@@ -26,6 +26,8 @@ pub mod optim;
 pub mod policy;
 pub mod rollout;
 pub mod seed;
+#[doc(hidden)] // the critic's SIMD kernel, public only for the benchmarks
+pub mod simd;
 pub mod theory;
 pub mod trainer;
 

@@ -13,7 +13,10 @@
 //! (`fan_out`) in one flat parameter vector, so a single [`Adam`] steps all of them. The
 //! forward pass is `Z = W A + b 1ᵀ`, `A' = tanh(Z)`; the back-propagation products `δ Aᵀ` and
 //! `Wᵀ δ` are expressed as nalgebra `gemm` calls on zero-copy strided (transposed) views, so
-//! every large product goes through nalgebra's `matrixmultiply` kernel. Products with a
+//! every large product goes through nalgebra's `matrixmultiply` kernel — or, for `f32` on a
+//! CPU with AVX-512, through the crate's own kernel wherever `A` is column-major (`W A`, and
+//! `δ Aᵀ` with at most 64 samples or 32 inputs), which reads `A` in place instead of packing it and gives
+//! the same numbers bit for bit (`zoac_core::simd`; `ZOAC_SIMD=0` turns it off). Products with a
 //! dimension ≤ 5 (e.g. a first layer over 3 observations) take a plain loop instead, because
 //! nalgebra's non-`matrixmultiply` fallback mishandles strided operands. The scalar output
 //! layer is done by hand (dot products and axpys).
@@ -39,8 +42,9 @@
 //! All buffers of the forward and backward passes are owned by the critic, are not
 //! serialized, and are rebuilt lazily: they grow only when a larger batch arrives, so after
 //! warm-up the critic itself allocates nothing in [`Critic::values`] or [`Critic::fit`]. The
-//! one allocation left is `matrixmultiply`'s packing buffer, one per large product (five per
-//! minibatch step for two hidden layers; `tests/critic_no_alloc.rs` counts them exactly).
+//! one allocation left is `matrixmultiply`'s packing buffer, one per product it computes (five
+//! per minibatch step for two hidden layers, one or two with the AVX-512 kernel;
+//! `tests/critic_no_alloc.rs` counts them exactly).
 //! Equality and serialization see only the configuration, the weights and the Adam state.
 
 use crate::critic::{Critic, FitReport};
@@ -119,8 +123,40 @@ pub fn fast_tanh_f32(x: f32) -> f32 {
 
 mod sealed {
     /// Only `f32` and `f64`.
-    pub trait Sealed {}
-    impl Sealed for f32 {}
+    pub trait Sealed: Sized {
+        /// `c = a · b` by [`crate::simd::gemm_f32`] (bit-identical to `matrixmultiply`) when
+        /// it can run; `false` (nothing done) otherwise. Arguments as there.
+        #[allow(clippy::too_many_arguments)]
+        fn gemm_kernel(
+            _c: &mut [Self],
+            _m: usize,
+            _n: usize,
+            _k: usize,
+            _a: &[Self],
+            _lda: usize,
+            _b: &[Self],
+            _rsb: usize,
+            _csb: usize,
+        ) -> bool {
+            false
+        }
+    }
+    impl Sealed for f32 {
+        #[allow(clippy::too_many_arguments)]
+        fn gemm_kernel(
+            c: &mut [f32],
+            m: usize,
+            n: usize,
+            k: usize,
+            a: &[f32],
+            lda: usize,
+            b: &[f32],
+            rsb: usize,
+            csb: usize,
+        ) -> bool {
+            crate::simd::gemm_f32(c, m, n, k, a, lda, b, rsb, csb)
+        }
+    }
     impl Sealed for f64 {}
 }
 
@@ -429,6 +465,15 @@ impl<'a, T> Op<'a, T> {
 /// fallback mishandles strided operands), so such products take the plain loop instead.
 const SMALL_DIM: usize = 5;
 
+/// A `B` operand read transposed (`B(p, j)` strided by rows, as in `δ Aᵀ`) goes to the SIMD
+/// kernel only with an inner dimension up to this or at most [`KERNEL_STRIDED_B_MAX_N`]
+/// columns: otherwise `matrixmultiply`'s packed copy is faster (`cargo bench -p zoac-core
+/// --bench critic`, part (d): 256 × 107 × 256 0.95×, 256 × 320 × 256 0.82× the speed, while
+/// 256 × 20 × 256 is even and the thin 256 × k × 11 of a first layer 2.4× faster at any k).
+const KERNEL_STRIDED_B_MAX_K: usize = 64;
+/// See [`KERNEL_STRIDED_B_MAX_K`].
+const KERNEL_STRIDED_B_MAX_N: usize = 32;
+
 /// `c = a · b` with `c` contiguous column-major.
 ///
 /// When every dimension exceeds [`SMALL_DIM`] this is nalgebra's `gemm`, which for `f32` and
@@ -442,6 +487,13 @@ fn matmul<T: CriticScalar>(c: &mut [T], a: Op<'_, T>, b: Op<'_, T>) -> Result<()
     }
     check_len("critic scratch", m * n, c.len())?;
     if m > SMALL_DIM && n > SMALL_DIM && k > SMALL_DIM {
+        // `A` in place, no packing, the same numbers as `matrixmultiply` (f32 on AVX-512).
+        if a.rs == 1
+            && (b.rs == 1 || k <= KERNEL_STRIDED_B_MAX_K || n <= KERNEL_STRIDED_B_MAX_N)
+            && T::gemm_kernel(c, m, n, k, a.data, a.cs, b.data, b.rs, b.cs)
+        {
+            return Ok(());
+        }
         let av = DMatrixView::from_slice_with_strides(a.data, m, k, a.rs, a.cs);
         let bv = DMatrixView::from_slice_with_strides(b.data, k, n, b.rs, b.cs);
         DMatrixViewMut::from_slice(c, m, n).gemm(T::one(), &av, &bv, T::zero());

@@ -5,7 +5,10 @@
 //!
 //! The one allocation left is inside `matrixmultiply` (behind nalgebra's `gemm`): it allocates
 //! its packing buffer once per product. The test counts those products exactly, so any
-//! allocation by the critic itself still fails it.
+//! allocation by the critic itself still fails it. On a CPU with AVX-512 the critic's own
+//! kernel (no allocation) takes the products whose `A` is column-major and whose `B` is either
+//! column-major or read transposed with an inner dimension ≤ 64 or ≤ 32 columns; the counts
+//! say which.
 #![allow(unsafe_code, clippy::unwrap_used)]
 
 use rand::{RngExt, SeedableRng};
@@ -105,12 +108,33 @@ fn on_pool(threads: usize, f: impl FnOnce() + Send) {
         .install(f);
 }
 
+/// Whether the critic's AVX-512 kernel runs here (as `zoac_core::simd::available`).
+fn kernel_runs() -> bool {
+    let wanted = std::env::var_os("ZOAC_SIMD").is_none_or(|v| v != "0");
+    #[cfg(target_arch = "x86_64")]
+    {
+        wanted && std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = wanted;
+        false
+    }
+}
+
 #[test]
 fn fit_and_values_do_not_allocate_after_warm_up() {
+    let k = kernel_runs();
     on_pool(1, || {
         // The paper's critic: per step the two forward products, ∂W for both hidden layers
-        // and Wᵀδ into the first one; per values chunk the two forward products.
-        check::<f32>(11, vec![256, 256], (5, 5), 2);
+        // and Wᵀδ into the first one; per values chunk the two forward products. With the
+        // kernel: ∂W of the second layer at 234 rows (transposed B, inner dimension 234,
+        // 256 columns) and Wᵀδ (row-major A) at both sizes.
+        if k {
+            check::<f32>(11, vec![256, 256], (2, 1), 0);
+        } else {
+            check::<f32>(11, vec![256, 256], (5, 5), 2);
+        }
         // Thin layers (every product through the plain loop): nothing at all. f64 too.
         check::<f64>(3, vec![4, 5], (0, 0), 0);
         check::<f32>(2, vec![], (0, 0), 0);
@@ -118,7 +142,13 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
     on_pool(2, || {
         // Every product split in two: both forward products and Wᵀδ by samples, ∂W of the
         // second layer by its 256 input columns, ∂W of the first (11 inputs) by its rows.
-        check::<f32>(11, vec![256, 256], (2 + 2 + 2 + 2 + 2, 5), 4);
+        // With the kernel: ∂W of the second layer and Wᵀδ at 234 rows, Wᵀδ at 34 (one
+        // thread).
+        if k {
+            check::<f32>(11, vec![256, 256], (2 + 2, 1), 0);
+        } else {
+            check::<f32>(11, vec![256, 256], (2 + 2 + 2 + 2 + 2, 5), 4);
+        }
         check::<f64>(3, vec![4, 5], (0, 0), 0);
         check::<f32>(2, vec![], (0, 0), 0);
     });

@@ -336,14 +336,14 @@ fn critic_bias_equals_a_direct_computation() {
             let n = rewards.len();
             let mut v = vec![0.0; n];
             critic.values(&states, &mut v).unwrap();
-            for s in 0..n {
+            for (s, &vs) in v.iter().enumerate() {
                 // V^π by the definition, forward: Σ_k γ^k r_{s+k} over the episode.
                 let g: f64 = (s..n)
                     .map(|k| gamma.powi((k - s) as i32) * rewards[k])
                     .sum();
                 // A truncated episode's state counts when the unseen rewards weigh ≤ 1 %.
                 if terminated || gamma.powi((n - s) as i32) <= 0.01 {
-                    diff += v[s] - g;
+                    diff += vs - g;
                     vpi += g;
                     count += 1;
                 }

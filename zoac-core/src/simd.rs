@@ -1,0 +1,368 @@
+//! An AVX-512 matrix-product kernel for the `f32` critic, chosen at run time.
+//!
+//! It computes **bit for bit** what the portable path it stands in for computes, so a run gives
+//! the same numbers with or without it (on a CPU without AVX-512 the portable path runs):
+//!
+//! [`gemm_f32`] is a matrix product `C = A B` in which every element is the fused
+//! multiply-add chain `c = fma(a_ip, b_pj, c)` over `p` in order, from zero, in blocks of
+//! [`KC`] whose partial sums are added to `C` in turn. That is exactly what `matrixmultiply`'s
+//! AVX-512 `sgemm` kernel (which nalgebra's `gemm` runs here) computes; the tests compare the
+//! two on every shape the critic uses. Unlike `matrixmultiply` it reads `A` in place instead
+//! of packing it first. `A` must have unit row stride (column-major, as the critic's weights
+//! `W`, deltas `δ` and activations are): one 64-byte load then holds 16 rows of a column. With
+//! the critic's small minibatches (20 samples on Hopper), packing the 256 × 256 weight
+//! matrix was a third of each product's time.
+//!
+//! The module holds the crate's only `unsafe` code: the intrinsics' loads and stores through raw
+//! pointers, each in bounds by the checks at the top of the safe entry points.
+#![allow(unsafe_code)]
+
+/// Inner-dimension block: partial sums over this many `p` are added to `C` one block at a time
+/// (as `matrixmultiply`'s `sgemm` does with its `kc`).
+pub const KC: usize = 256;
+
+/// Whether the kernels run: AVX-512 F detected at run time, unless the environment variable
+/// `ZOAC_SIMD` is `0` (read once; for A/B measurements and for checking that a run's numbers
+/// do not depend on the kernels).
+#[inline]
+pub fn available() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| {
+        let wanted = std::env::var_os("ZOAC_SIMD").is_none_or(|v| v != "0");
+        wanted && detected()
+    })
+}
+
+/// AVX-512 F on this CPU.
+fn detected() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// `c = a · b`, `c` contiguous column-major `m × n`, `a[i + p·lda]` = `A(i, p)` (unit row
+/// stride), `b[p·rsb + j·csb]` = `B(p, j)`, inner dimension `k`.
+///
+/// Returns `false` (and leaves `c` untouched) when the kernel cannot run here or an operand
+/// does not cover its elements; the caller then takes the portable path.
+#[allow(clippy::too_many_arguments)] // a strided product's dimensions and strides
+pub fn gemm_f32(
+    c: &mut [f32],
+    m: usize,
+    n: usize,
+    k: usize,
+    a: &[f32],
+    lda: usize,
+    b: &[f32],
+    rsb: usize,
+    csb: usize,
+) -> bool {
+    if !available() || m == 0 || n == 0 || k == 0 {
+        return false;
+    }
+    let fits = |len: usize, last: Option<usize>| last.is_some_and(|l| l < len);
+    let a_last = (k - 1).checked_mul(lda).and_then(|x| x.checked_add(m - 1));
+    let b_last = (k - 1)
+        .checked_mul(rsb)
+        .and_then(|x| x.checked_add((n - 1).checked_mul(csb)?));
+    if lda < m
+        || !fits(a.len(), a_last)
+        || !fits(b.len(), b_last)
+        || m.checked_mul(n).is_none_or(|mn| c.len() < mn)
+    {
+        return false;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: AVX-512 F is present (checked above) and every element the kernel touches
+        // lies inside the slices (the bounds just checked; see `x86::gemm`).
+        unsafe { x86::gemm(c, m, n, k, a, lda, b, rsb, csb) };
+        true
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::KC;
+    use std::arch::x86_64::*;
+
+    /// Rows per tile: two 16-lane registers.
+    const MR: usize = 32;
+    /// Columns per tile: 2 × 12 accumulators + 2 loads of `A` + a broadcast of `B` fit in the
+    /// 32 vector registers.
+    const NR: usize = 12;
+
+    /// The lane mask of the first `rows` (≤ 16) lanes.
+    #[inline(always)]
+    fn lanes(rows: usize) -> __mmask16 {
+        if rows >= 16 {
+            0xffff
+        } else {
+            ((1u32 << rows) - 1) as __mmask16
+        }
+    }
+
+    /// See [`super::gemm_f32`].
+    ///
+    /// # Safety
+    /// AVX-512 F must be present; `c.len() ≥ m·n`, `(m − 1) + (k − 1)·lda < a.len()`,
+    /// `(k − 1)·rsb + (n − 1)·csb < b.len()`, `m, n, k ≥ 1`. Every pointer formed below stays
+    /// inside these bounds: a tile reads rows `i0 .. i0 + rows` of `A`'s columns `0 .. k` and
+    /// `B(p, j)` for its own columns, and writes rows `i0 .. i0 + rows` of its columns of `C`,
+    /// masked to `rows`.
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn gemm(
+        c: &mut [f32],
+        m: usize,
+        n: usize,
+        k: usize,
+        a: &[f32],
+        lda: usize,
+        b: &[f32],
+        rsb: usize,
+        csb: usize,
+    ) {
+        let (cp, ap, bp) = (c.as_mut_ptr(), a.as_ptr(), b.as_ptr());
+        let mut j0 = 0;
+        while j0 < n {
+            let nr = NR.min(n - j0);
+            let mut i0 = 0;
+            while i0 < m {
+                let rows = MR.min(m - i0);
+                let masks = [lanes(rows), lanes(rows.saturating_sub(16))];
+                // SAFETY: as the function's contract; the tile's origin is in bounds.
+                unsafe {
+                    let t = Tile {
+                        c: cp.add(i0 + j0 * m),
+                        ldc: m,
+                        a: ap.add(i0),
+                        lda,
+                        b: bp.add(j0 * csb),
+                        rsb,
+                        csb,
+                        k,
+                        masks,
+                    };
+                    if rows > 16 {
+                        dispatch::<2>(&t, nr);
+                    } else {
+                        dispatch::<1>(&t, nr);
+                    }
+                }
+                i0 += MR;
+            }
+            j0 += NR;
+        }
+    }
+
+    /// One tile's operands (pointers to its first element of `C`, `A` and `B`).
+    struct Tile {
+        c: *mut f32,
+        ldc: usize,
+        a: *const f32,
+        lda: usize,
+        b: *const f32,
+        rsb: usize,
+        csb: usize,
+        k: usize,
+        masks: [__mmask16; 2],
+    }
+
+    /// Runs the tile kernel for `R` registers of rows and `nr` (1 ..= [`NR`]) columns.
+    #[target_feature(enable = "avx512f")]
+    unsafe fn dispatch<const R: usize>(t: &Tile, nr: usize) {
+        // SAFETY: forwarded contract.
+        unsafe {
+            match nr {
+                1 => tile::<R, 1>(t),
+                2 => tile::<R, 2>(t),
+                3 => tile::<R, 3>(t),
+                4 => tile::<R, 4>(t),
+                5 => tile::<R, 5>(t),
+                6 => tile::<R, 6>(t),
+                7 => tile::<R, 7>(t),
+                8 => tile::<R, 8>(t),
+                9 => tile::<R, 9>(t),
+                10 => tile::<R, 10>(t),
+                11 => tile::<R, 11>(t),
+                _ => tile::<R, 12>(t),
+            }
+        }
+    }
+
+    /// `C(tile) = A(rows) · B(cols)`: `R × C` accumulators, FMA chains over `p` in blocks of
+    /// [`KC`], the first block stored, later ones added to what is stored.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    #[allow(clippy::needless_range_loop)] // `acc[r][j]` with `av[r]`: indices read clearer
+    unsafe fn tile<const R: usize, const C: usize>(t: &Tile) {
+        let mut kb = 0;
+        while kb < t.k {
+            let ke = (kb + KC).min(t.k);
+            let mut acc = [[_mm512_setzero_ps(); C]; R];
+            for p in kb..ke {
+                // SAFETY: row block `p` of `A` and row `p` of `B`'s tile columns are in bounds.
+                unsafe {
+                    let ap = t.a.add(p * t.lda);
+                    let mut av = [_mm512_setzero_ps(); R];
+                    for (r, x) in av.iter_mut().enumerate() {
+                        *x = _mm512_maskz_loadu_ps(t.masks[r], ap.add(16 * r));
+                    }
+                    let bp = t.b.add(p * t.rsb);
+                    for j in 0..C {
+                        let bj = _mm512_set1_ps(*bp.add(j * t.csb));
+                        for r in 0..R {
+                            acc[r][j] = _mm512_fmadd_ps(av[r], bj, acc[r][j]);
+                        }
+                    }
+                }
+            }
+            for j in 0..C {
+                for r in 0..R {
+                    // SAFETY: rows `16 r ..` of column `j` of the tile, masked to the rows.
+                    unsafe {
+                        let cp = t.c.add(j * t.ldc + 16 * r);
+                        let x = if kb == 0 {
+                            acc[r][j]
+                        } else {
+                            _mm512_add_ps(acc[r][j], _mm512_maskz_loadu_ps(t.masks[r], cp))
+                        };
+                        _mm512_mask_storeu_ps(cp, t.masks[r], x);
+                    }
+                }
+            }
+            kb = ke;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrixView, DMatrixViewMut};
+
+    /// Deterministic values in [−1, 1), some exactly zero.
+    fn values(len: usize, seed: u64) -> Vec<f32> {
+        let mut s = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        (0..len)
+            .map(|i| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                if i % 37 == 5 {
+                    0.0
+                } else {
+                    (s >> 40) as f32 / (1u64 << 23) as f32 - 1.0
+                }
+            })
+            .collect()
+    }
+
+    /// `matrixmultiply` through nalgebra, as the critic's portable path calls it.
+    #[allow(clippy::too_many_arguments)]
+    fn reference(
+        m: usize,
+        n: usize,
+        k: usize,
+        a: &[f32],
+        (rsa, csa): (usize, usize),
+        b: &[f32],
+        rsb: usize,
+        csb: usize,
+    ) -> Vec<f32> {
+        let mut c = vec![f32::NAN; m * n];
+        let av = DMatrixView::from_slice_with_strides(a, m, k, rsa, csa);
+        let bv = DMatrixView::from_slice_with_strides(b, k, n, rsb, csb);
+        DMatrixViewMut::from_slice(&mut c, m, n).gemm(1.0, &av, &bv, 0.0);
+        c
+    }
+
+    /// Every shape the critic multiplies (Hopper, HalfCheetah and Ant layers at their
+    /// minibatch and values sizes, the split blocks), odd sizes that leave masked row tiles and
+    /// narrow column tiles, inner dimensions over one `KC` block, and strided (transposed) `B`.
+    #[test]
+    fn gemm_equals_matrixmultiply_bit_for_bit() {
+        if !available() {
+            eprintln!("no AVX-512 F on this CPU: the kernel never runs; nothing to compare");
+            return;
+        }
+        let shapes: &[(usize, usize, usize)] = &[
+            (256, 256, 20),
+            (256, 20, 256),
+            (256, 11, 20),
+            (256, 20, 11),
+            (256, 256, 17),
+            (256, 256, 107),
+            (256, 107, 256),
+            (256, 17, 107),
+            (256, 107, 17),
+            (256, 256, 320),
+            (256, 320, 256),
+            (256, 105, 1463),
+            (256, 1463, 105),
+            (256, 256, 513),
+            (64, 64, 30),
+            (7, 9, 6),
+            (17, 6, 13),
+            (33, 257, 25),
+            (255, 600, 31),
+            (48, 512, 12),
+        ];
+        for (t, &(m, k, n)) in shapes.iter().enumerate() {
+            let a = values(m * k, 3 * t as u64 + 1);
+            // B column-major (k × n) and the same values read as a transposed view.
+            let b = values(k * n, 3 * t as u64 + 2);
+            for (rsb, csb) in [(1, k), (n, 1)] {
+                let want = reference(m, n, k, &a, (1, m), &b, rsb, csb);
+                let mut got = vec![f32::NAN; m * n];
+                assert!(gemm_f32(&mut got, m, n, k, &a, m, &b, rsb, csb));
+                let bad = want
+                    .iter()
+                    .zip(&got)
+                    .filter(|(x, y)| x.to_bits() != y.to_bits())
+                    .count();
+                assert_eq!(
+                    bad, 0,
+                    "{m}×{k}×{n}, B strides ({rsb}, {csb}): {bad} differ"
+                );
+            }
+            // A as a block of a taller matrix (lda > m), as the critic's row splits read it.
+            let lda = m + 3;
+            let a_tall = values(lda * k, 3 * t as u64 + 3);
+            let want = reference(m, n, k, &a_tall, (1, lda), &b, 1, k);
+            let mut got = vec![0.0; m * n];
+            assert!(gemm_f32(&mut got, m, n, k, &a_tall, lda, &b, 1, k));
+            assert!(
+                want.iter()
+                    .zip(&got)
+                    .all(|(x, y)| x.to_bits() == y.to_bits())
+            );
+        }
+    }
+
+    #[test]
+    fn gemm_refuses_operands_that_do_not_cover() {
+        if !available() {
+            return;
+        }
+        let a = vec![1.0; 20];
+        let b = vec![1.0; 20];
+        let mut c = vec![0.0; 16];
+        assert!(!gemm_f32(&mut c, 4, 4, 5, &a, 4, &b, 1, 6)); // B needs 24
+        assert!(!gemm_f32(&mut c, 4, 4, 6, &a, 4, &b, 1, 5)); // A needs 24
+        assert!(!gemm_f32(&mut c, 5, 4, 4, &a, 5, &b, 1, 4)); // C needs 20
+        assert!(!gemm_f32(&mut c, 4, 4, 4, &a, 3, &b, 1, 4)); // lda < m
+        assert!(gemm_f32(&mut c, 4, 4, 5, &a, 4, &b, 1, 5));
+        assert!(c.iter().all(|&x| x == 5.0));
+    }
+}
