@@ -25,7 +25,7 @@
 //!    minus the unneeded input-layer `Wᵀδ`);
 //! 4. **end-to-end**: `zoac_core::Trainer` (`eval_every = 0`), 3 warm-up iterations, then 3
 //!    blocks of 20 iterations; env steps/s of the median block;
-//!    every measurement of 1–4 is repeated in 3 interleaved rounds and the median taken;
+//!    every measurement of 1–4 is repeated in 5 interleaved rounds and the best round taken;
 //! 5. the limit `1 / (1/raw + F/G)`, the ratio end-to-end / limit, and the 2-thread / 1-thread
 //!    ratio.
 //!
@@ -763,7 +763,7 @@ where
 }
 
 /// Rounds of each measurement per case and thread count (see `run_case_with`).
-const ROUNDS: usize = 3;
+const ROUNDS: usize = 5;
 
 /// Every round's figures of one case and thread count.
 #[derive(Default)]
@@ -799,9 +799,11 @@ where
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()?;
-        // ROUNDS rounds of every measurement, interleaved, each figure the median over the
-        // rounds: on this shared VM the host's speed drifts over minutes, which a single
-        // sequence of measurements turns into a wrong ratio.
+        // ROUNDS rounds of every measurement, interleaved, each rate the best over the rounds:
+        // on this shared VM the host's other tenants slow everything by up to 20 % for minutes
+        // at a time (never speed it up), so the best round is each figure's own speed, and
+        // taking it for every figure alike keeps the ratios fair; a single sequence of
+        // measurements (or a median of few) turned such a slow minute into a wrong ratio.
         let mut m = Rounds::default();
         for _ in 0..ROUNDS {
             m.raw.push(raw_replay(&pool, &factory, &episodes)?);
@@ -821,12 +823,13 @@ where
             )?);
         }
         let med = |f: &dyn Fn(usize) -> f64| median((0..ROUNDS).map(f).collect());
-        let raw = (med(&|i| m.raw[i].0), med(&|i| m.raw[i].1));
-        let raw_random = (med(&|i| m.raw_random[i].0), med(&|i| m.raw_random[i].1));
-        let (g_best, g_mix) = (med(&|i| m.gemm[i].0), med(&|i| m.gemm[i].1));
+        let best = |f: &dyn Fn(usize) -> f64| (0..ROUNDS).map(f).fold(f64::MIN, f64::max);
+        let raw = (best(&|i| m.raw[i].0), best(&|i| m.raw[i].1));
+        let raw_random = (best(&|i| m.raw_random[i].0), best(&|i| m.raw_random[i].1));
+        let (g_best, g_mix) = (best(&|i| m.gemm[i].0), best(&|i| m.gemm[i].1));
         let e2e_of = |v: &[E2e]| E2e {
-            rate: med(&|i| v[i].rate),
-            cpu_rate: med(&|i| v[i].cpu_rate),
+            rate: best(&|i| v[i].rate),
+            cpu_rate: best(&|i| v[i].cpu_rate),
             steps_per_iter: med(&|i| v[i].steps_per_iter),
             theta_sum: v.last().map_or(f64::NAN, |e| e.theta_sum),
             others_cpu: med(&|i| v[i].others_cpu),
@@ -1396,9 +1399,11 @@ fn main() -> BoxResult<()> {
              - limit = 1 / (1/raw + F/G); end-to-end: `Trainer::iterate` (`eval_every = 0`), \
              median of {BLOCKS} blocks of {BLOCK_ITERS} iterations after {WARMUP_ITERS} warm-up \
              iterations; steps/s = env steps the iterations report / wall time.\n\
-             - every figure (raw, G, end-to-end, no-critic) is the median of {ROUNDS} rounds \
-             measured in turn (raw, random raw, G, end-to-end, no-critic, then again), so a \
-             drift of the shared host's speed shifts all of them alike.\n\
+             - every figure (raw, G, end-to-end, no-critic) is the best of {ROUNDS} rounds \
+             measured in turn (raw, random raw, G, end-to-end, no-critic, then again): the \
+             shared host's other tenants slow this VM by up to 20 % for minutes at a time and \
+             never speed it up, so each figure's best round is its own speed, taken alike for \
+             all of them (until the sixth session: the median of 3 rounds).\n\
              - no-critic: the same training with `use_critic = false` (rollouts + actor step).\n\
              - others' CPU: share of the machine's CPU time (`/proc/stat`) used by other \
              processes during the end-to-end blocks. Where it is high, the wall-clock figures \
