@@ -19,7 +19,7 @@
 
 /// Inner-dimension block: partial sums over this many `p` are added to `C` one block at a time
 /// (as `matrixmultiply`'s `sgemm` does with its `kc`).
-pub const KC: usize = 256;
+const KC: usize = 256;
 
 /// Whether the kernels run: AVX-512 F detected at run time, unless the environment variable
 /// `ZOAC_SIMD` is `0` (read once; for A/B measurements and for checking that a run's numbers

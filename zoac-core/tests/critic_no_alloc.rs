@@ -108,23 +108,10 @@ fn on_pool(threads: usize, f: impl FnOnce() + Send) {
         .install(f);
 }
 
-/// Whether the critic's AVX-512 kernel runs here (as `zoac_core::simd::available`).
-fn kernel_runs() -> bool {
-    let wanted = std::env::var_os("ZOAC_SIMD").is_none_or(|v| v != "0");
-    #[cfg(target_arch = "x86_64")]
-    {
-        wanted && std::arch::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let _ = wanted;
-        false
-    }
-}
-
 #[test]
 fn fit_and_values_do_not_allocate_after_warm_up() {
-    let k = kernel_runs();
+    // Whether the critic's AVX-512 kernel runs here.
+    let k = zoac_core::simd::available();
     on_pool(1, || {
         // The paper's critic: per step the two forward products, ∂W for both hidden layers
         // and Wᵀδ into the first one; per values chunk the two forward products. With the
