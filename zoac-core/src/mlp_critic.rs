@@ -17,9 +17,8 @@
 //! CPU with AVX-512, through the crate's own kernel wherever `A` is column-major (`W A`, and
 //! `δ Aᵀ` with at most 64 samples or 32 inputs), which reads `A` in place instead of packing
 //! it and gives the same numbers bit for bit (`zoac_core::simd`; `ZOAC_SIMD=0` turns it off).
-//! Products with a
-//! dimension ≤ 5 (e.g. a first layer over 3 observations) take a plain loop instead, because
-//! nalgebra's non-`matrixmultiply` fallback mishandles strided operands. The scalar output
+//! Products with a dimension ≤ 5 (e.g. a first layer over 3 observations) take a plain loop
+//! instead, because nalgebra's non-`matrixmultiply` fallback mishandles strided operands. The scalar output
 //! layer is done by hand (dot products and axpys).
 //!
 //! `f32` hidden units use [`fast_tanh_f32`] (within 2e-7 of `tanh`, and vectorizable: libm's
