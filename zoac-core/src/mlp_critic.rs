@@ -18,8 +18,8 @@
 //! `δ Aᵀ` with at most 64 samples or 32 inputs), which reads `A` in place instead of packing
 //! it and gives the same numbers bit for bit (`zoac_core::simd`; `ZOAC_SIMD=0` turns it off).
 //! Products with a dimension ≤ 5 (e.g. a first layer over 3 observations) take a plain loop
-//! instead, because nalgebra's non-`matrixmultiply` fallback mishandles strided operands. The scalar output
-//! layer is done by hand (dot products and axpys).
+//! instead, because nalgebra's non-`matrixmultiply` fallback mishandles strided operands. The
+//! scalar output layer is done by hand (dot products and axpys).
 //!
 //! `f32` hidden units use [`fast_tanh_f32`] (within 2e-7 of `tanh`, and vectorizable: libm's
 //! `tanhf` was 65 % of the fit time); `f64` uses the standard library's `tanh`.
