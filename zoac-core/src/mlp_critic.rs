@@ -140,6 +140,29 @@ mod sealed {
         ) -> bool {
             false
         }
+
+        /// `dst := srcᵀ` by [`crate::simd::transpose_f32`] when it can run; `false` (nothing
+        /// done) otherwise. Arguments as there.
+        fn transpose_kernel(_src: &[Self], _rows: usize, _cols: usize, _dst: &mut [Self]) -> bool {
+            false
+        }
+
+        /// Whether [`Sealed::adam_fused`] runs here.
+        fn adam_fused_available() -> bool {
+            false
+        }
+
+        /// [`crate::simd::adam_f32`] with the step constants `[step_size, inv_sqrt_bc2, b1, b2,
+        /// 1 − b1, 1 − b2, eps]`; `None` (nothing done) where it cannot run.
+        fn adam_fused(
+            _k: [Self; 7],
+            _p: &mut [Self],
+            _g: &[Self],
+            _m: &mut [Self],
+            _v: &mut [Self],
+        ) -> Option<bool> {
+            None
+        }
     }
     impl Sealed for f32 {
         #[allow(clippy::too_many_arguments)]
@@ -155,6 +178,34 @@ mod sealed {
             csb: usize,
         ) -> bool {
             crate::simd::gemm_f32(c, m, n, k, a, lda, b, rsb, csb)
+        }
+
+        fn transpose_kernel(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) -> bool {
+            crate::simd::transpose_f32(src, rows, cols, dst)
+        }
+
+        fn adam_fused_available() -> bool {
+            crate::simd::available()
+        }
+
+        fn adam_fused(
+            k: [f32; 7],
+            p: &mut [f32],
+            g: &[f32],
+            m: &mut [f32],
+            v: &mut [f32],
+        ) -> Option<bool> {
+            let [step_size, inv_sqrt_bc2, b1, b2, one_m_b1, one_m_b2, eps] = k;
+            let k = crate::simd::AdamStep {
+                step_size,
+                inv_sqrt_bc2,
+                b1,
+                b2,
+                one_m_b1,
+                one_m_b2,
+                eps,
+            };
+            crate::simd::adam_f32(&k, p, g, m, v)
         }
     }
     impl Sealed for f64 {}
@@ -332,7 +383,21 @@ struct Scratch<T> {
     perm: Vec<usize>,
     /// A weight gradient computed in blocks of rows (see `backward`), `max(fan_in · fan_out)`.
     row_blocks: Vec<T>,
+    /// `Wᵀ` of every hidden layer but the first, at the offset of its `W` (same layout as the
+    /// parameters; other entries unused), so that `Wᵀ δ` reads a column-major operand in place.
+    /// Filled before each minibatch's backward pass when the SIMD kernels run.
+    wt: Vec<T>,
+    /// The weight matrices kept transposed in `wt`: (offset, rows, columns).
+    mats: Vec<(usize, usize, usize)>,
 }
+
+/// Largest minibatch whose fit keeps `Wᵀ` copies: refreshing them costs ≈ 12 µs per step
+/// (256 × 256), which the kernel's `Wᵀ δ` saves over `matrixmultiply` at 20 samples (fit
+/// 10 % faster) but not at 107 or 320 (`fb` A/B in docs/performance.md).
+const WT_MAX_BATCH: usize = 64;
+
+/// Offset of `Wᵀ` in `Scratch::wt` (so that it does not share 4 KiB-aliased addresses with `W`).
+const WT_PAD: usize = 40;
 
 impl<T> Clone for Scratch<T> {
     /// A clone starts with empty scratch (rebuilt on first use).
@@ -353,6 +418,8 @@ impl<T> Default for Scratch<T> {
             grad: Vec::new(),
             perm: Vec::new(),
             row_blocks: Vec::new(),
+            wt: Vec::new(),
+            mats: Vec::new(),
         }
     }
 }
@@ -396,6 +463,14 @@ impl<T: CriticScalar> Scratch<T> {
             self.grad.resize(num_params, T::zero());
             let most = layers.iter().map(Layer::w_len).max().unwrap_or(0);
             self.row_blocks.resize(most, T::zero());
+            self.wt.resize(num_params + WT_PAD, T::zero());
+            // Every hidden layer but the first back-propagates through its weights.
+            let hidden = layers.split_last().map_or(&[][..], |(_, h)| h);
+            self.mats = hidden
+                .iter()
+                .skip(1)
+                .map(|l| (l.w, l.fan_out, l.fan_in))
+                .collect();
         }
     }
 }
@@ -713,6 +788,7 @@ fn backward<T: CriticScalar>(
     delta: &mut [Vec<T>; 2],
     grad: &mut [T],
     row_blocks: &mut [T],
+    wt: Option<&[T]>,
     n: usize,
     lanes: usize,
 ) -> Result<()> {
@@ -830,13 +906,17 @@ fn backward<T: CriticScalar>(
             Ok(())
         })?;
         if l > 0 {
-            let w = sub(params, layer.w, layer.w_len())?;
-            // Wᵀ δ (Wᵀ a strided view of the fan_out × fan_in weights), then ⊙ (1 − a²).
+            // Wᵀ δ, then ⊙ (1 − a²). `Wᵀ` is the copy in `wt` when there is one, else a
+            // strided view of the fan_out × fan_in weights (the same numbers either way).
+            let wt_op = match wt {
+                Some(wt) => Op::col_major(sub(wt, layer.w, layer.w_len())?, fi, fo),
+                None => Op::col_major(sub(params, layer.w, layer.w_len())?, fo, fi).t(),
+            };
             par_blocks(sub_mut(d_next, 0, fi * n)?, fi, cb, |c0, part| {
                 let nb = part.len() / fi;
                 matmul(
                     part,
-                    Op::col_major(w, fo, fi).t(),
+                    wt_op,
                     Op::col_major(sub(d, c0 * fo, nb * fo)?, fo, nb),
                 )?;
                 for (o, &a) in part.iter_mut().zip(sub(a_in, c0 * fi, nb * fi)?) {
@@ -1018,6 +1098,7 @@ impl<T: CriticScalar> MlpCritic<T> {
         targets: &[f64],
         idx: &[usize],
         lanes: usize,
+        use_wt: bool,
     ) -> Result<f64> {
         let n = idx.len();
         let d = self.obs_dim;
@@ -1029,6 +1110,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             targets: tb,
             grad,
             row_blocks,
+            wt,
             ..
         } = &mut self.scratch;
         let xs = sub_mut(x, 0, d * n)?;
@@ -1071,6 +1153,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             delta,
             grad,
             row_blocks,
+            use_wt.then_some(wt.get(WT_PAD..).unwrap_or(&[])),
             n,
             lanes,
         )?;
@@ -1176,6 +1259,53 @@ impl<T: CriticScalar> MlpCritic<T> {
 }
 
 impl<T: CriticScalar> MlpCritic<T> {
+    /// Writes `Wᵀ` of every matrix in `scratch.mats` into `scratch.wt`; `false` if the
+    /// kernel cannot run here.
+    fn transpose_all(&mut self) -> bool {
+        let Scratch { wt, mats, .. } = &mut self.scratch;
+        let Some(wt) = wt.get_mut(WT_PAD..) else {
+            return false;
+        };
+        mats.iter().all(|&(offset, rows, cols)| {
+            let range = offset..offset + rows * cols;
+            match (self.params.get(range.clone()), wt.get_mut(range)) {
+                (Some(w), Some(dst)) => T::transpose_kernel(w, rows, cols, dst),
+                _ => false,
+            }
+        })
+    }
+
+    /// The Adam step by the SIMD pass, then `Wᵀ` refreshed if `use_wt`. A non-finite gradient entry is
+    /// reported after the update (the weights are then not usable either). Returns whether
+    /// every new weight is finite.
+    fn adam_step_fused(&mut self, block: usize, use_wt: bool) -> Result<bool> {
+        let grad = &self.scratch.grad;
+        let (k, m, v) = self.adam.begin_external(&self.params, grad)?;
+        let consts = [
+            k.step_size,
+            k.inv_sqrt_bc2,
+            k.b1,
+            k.b2,
+            k.one_m_b1,
+            k.one_m_b2,
+            k.eps,
+        ];
+        let finite = T::adam_fused(consts, &mut self.params, grad, m, v)
+            .ok_or_else(|| scratch_error(self.params.len(), grad.len()))?;
+        if !finite && let Some(index) = crate::error::first_non_finite(grad, block) {
+            let value = grad.get(index).map_or(f64::NAN, |g| g.as_f64());
+            return Err(Error::NonFinite {
+                what: "gradient",
+                index,
+                value,
+            });
+        }
+        if use_wt && !self.transpose_all() {
+            return Err(scratch_error(self.params.len(), self.scratch.wt.len()));
+        }
+        Ok(finite)
+    }
+
     fn fit_epochs(
         &mut self,
         obs: &[f64],
@@ -1189,6 +1319,10 @@ impl<T: CriticScalar> MlpCritic<T> {
         let mut last_loss = 0.0;
         // Blocks of the element-wise Adam step and of the weights' finiteness scan.
         let block = split_block(self.params.len(), lanes);
+        // With the SIMD kernels on one thread: Adam by the SIMD pass (it checks the new weights
+        // as it goes) and, for small minibatches, `Wᵀ` copies for the backward pass.
+        let fused = lanes == 1 && T::adam_fused_available();
+        let use_wt = fused && batch <= WT_MAX_BATCH && self.transpose_all();
         for _ in 0..self.config.epochs {
             // Fisher–Yates.
             for i in (1..perm.len()).rev() {
@@ -1198,10 +1332,18 @@ impl<T: CriticScalar> MlpCritic<T> {
             let mut sum = 0.0;
             let mut count = 0usize;
             for idx in perm.chunks(batch) {
-                let loss = self.minibatch_grad(obs, targets, idx, lanes)?;
-                self.adam
-                    .step_par(&mut self.params, &self.scratch.grad, block)?;
-                if let Some(index) = crate::error::first_non_finite(&self.params, block) {
+                let loss = self.minibatch_grad(obs, targets, idx, lanes, use_wt)?;
+                let scan = if fused {
+                    !self.adam_step_fused(block, use_wt)?
+                } else {
+                    self.adam
+                        .step_par(&mut self.params, &self.scratch.grad, block)?;
+                    true
+                };
+                if let Some(index) = scan
+                    .then(|| crate::error::first_non_finite(&self.params, block))
+                    .flatten()
+                {
                     let value = self.params.get(index).map_or(f64::NAN, |p| p.as_f64());
                     return Err(Error::NonFinite {
                         what: "critic weights",
@@ -1278,7 +1420,7 @@ mod tests {
         }
         c.ensure_scratch(rows).unwrap();
         let idx: Vec<usize> = (0..rows).collect();
-        let loss = c.minibatch_grad(&obs, &targets, &idx, 1).unwrap();
+        let loss = c.minibatch_grad(&obs, &targets, &idx, 1, false).unwrap();
         assert!((loss - loss_of(&mut c, &obs, &targets)).abs() < 1e-14);
         let grad = c.scratch.grad.clone();
         let (h0, h1) = (hidden[0], hidden[1]);
@@ -1412,6 +1554,26 @@ mod tests {
         );
     }
 
+    /// With the SIMD kernels, back-propagating through the `Wᵀ` copies (edges of 16 × 16
+    /// blocks included) gives the same gradient, bit for bit, as through the strided view.
+    #[test]
+    fn transposed_weights_give_the_same_gradient() {
+        if !crate::simd::available() {
+            return;
+        }
+        let (obs, targets) = data(20, 5, 7);
+        let cfg = small_config(vec![40, 37, 18]);
+        let mut c = MlpCritic::<f32>::new(5, &cfg, &mut rng(8)).unwrap();
+        c.ensure_scratch(20).unwrap();
+        let idx: Vec<usize> = (0..20).rev().collect();
+        c.minibatch_grad(&obs, &targets, &idx, 1, false).unwrap();
+        let want = c.scratch.grad.clone();
+        assert!(c.transpose_all());
+        c.minibatch_grad(&obs, &targets, &idx, 1, true).unwrap();
+        let bits = |x: &[f32]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&want), bits(&c.scratch.grad));
+    }
+
     #[test]
     fn gradient_of_minibatch_matches_gather() {
         // A minibatch of shuffled rows gives the same loss as the same rows in order.
@@ -1419,7 +1581,7 @@ mod tests {
         let mut c = MlpCritic::<f64>::new(2, &small_config(vec![6]), &mut rng(4)).unwrap();
         c.ensure_scratch(4).unwrap();
         let idx = [7, 2, 5, 0];
-        let loss = c.minibatch_grad(&obs, &targets, &idx, 1).unwrap();
+        let loss = c.minibatch_grad(&obs, &targets, &idx, 1, false).unwrap();
         let sel_obs: Vec<f64> = idx
             .iter()
             .flat_map(|&i| obs[2 * i..2 * i + 2].to_vec())

@@ -227,6 +227,17 @@ impl<T: Float> Adam<T> {
         Ok(())
     }
 
+    /// For an update applied outside (the `f32` critic's fused SIMD pass): checks the lengths
+    /// (not the gradient), counts the step and returns its constants and the moments `(m, v)`.
+    pub(crate) fn begin_external(
+        &mut self,
+        params: &[T],
+        grad: &[T],
+    ) -> Result<(AdamKernel<T>, &mut [T], &mut [T])> {
+        let k = self.begin_step_unchecked(params, grad)?;
+        Ok((k, &mut self.m, &mut self.v))
+    }
+
     /// Checks the lengths and the gradient, counts the step and returns its constants.
     fn begin_step(&mut self, params: &[T], grad: &[T]) -> Result<AdamKernel<T>> {
         check_len("params", self.m.len(), params.len())?;
@@ -279,14 +290,14 @@ fn non_finite_grad<T: Float>(grad: &[T], index: usize) -> Error {
 
 /// The constants of one Adam step, applied element-wise.
 #[derive(Clone, Copy)]
-struct AdamKernel<T> {
-    step_size: T,
-    inv_sqrt_bc2: T,
-    b1: T,
-    b2: T,
-    one_m_b1: T,
-    one_m_b2: T,
-    eps: T,
+pub(crate) struct AdamKernel<T> {
+    pub(crate) step_size: T,
+    pub(crate) inv_sqrt_bc2: T,
+    pub(crate) b1: T,
+    pub(crate) b2: T,
+    pub(crate) one_m_b1: T,
+    pub(crate) one_m_b2: T,
+    pub(crate) eps: T,
 }
 
 impl<T: Float> AdamKernel<T> {

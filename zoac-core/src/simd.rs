@@ -1,4 +1,5 @@
-//! An AVX-512 matrix-product kernel for the `f32` critic, chosen at run time.
+//! AVX-512 kernels for the `f32` critic (a matrix product, a transpose, an Adam step), chosen
+//! at run time.
 //!
 //! It computes **bit for bit** what the portable path it stands in for computes, so a run gives
 //! the same numbers with or without it (on a CPU without AVX-512 the portable path runs):
@@ -12,6 +13,12 @@
 //! `W`, deltas `δ` and activations are): one 64-byte load then holds 16 rows of a column. With
 //! the critic's small minibatches (20 samples on Hopper), packing the 256 × 256 weight
 //! matrix was a third of each product's time.
+//!
+//! [`transpose_f32`] copies a weight matrix transposed, so that the back-propagation product
+//! `Wᵀ δ` also reads a column-major `A` (the critic keeps such copies for small minibatches),
+//! and [`adam_f32`] is the critic's Adam step with the portable update's exact arithmetic
+//! that also checks the new weights in the same pass (saving two passes over the gradient and
+//! the weights per step).
 //!
 //! The module holds the crate's only `unsafe` code: the intrinsics' loads and stores through raw
 //! pointers, each in bounds by the checks at the top of the safe entry points.
@@ -90,10 +97,254 @@ pub fn gemm_f32(
     }
 }
 
+/// `dst := srcᵀ`: `src` column-major `rows × cols` (`src[i + j·rows]` = `S(i, j)`), `dst`
+/// column-major `cols × rows` (`dst[j + i·cols]` = `S(i, j)`), by 16 × 16 register blocks.
+///
+/// The critic keeps `Wᵀ` this way so that `Wᵀ δ` reads a column-major `A` in place (a copy
+/// moves values, so the product's numbers do not change). Returns `false` (nothing written)
+/// when the kernel cannot run here or a slice is too short.
+pub fn transpose_f32(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) -> bool {
+    if !available() {
+        return false;
+    }
+    let Some(len) = rows.checked_mul(cols) else {
+        return false;
+    };
+    if src.len() < len || dst.len() < len {
+        return false;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: AVX-512 F is present and both slices hold `rows · cols` elements.
+        unsafe { x86::transpose(src, rows, cols, dst) };
+        true
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The constants of one Adam step (as `optim`'s element-wise update uses them).
+#[derive(Clone, Copy, Debug)]
+pub struct AdamStep {
+    /// `lr / (1 − β₁ᵗ)`.
+    pub step_size: f32,
+    /// `1 / √(1 − β₂ᵗ)`.
+    pub inv_sqrt_bc2: f32,
+    /// `β₁`.
+    pub b1: f32,
+    /// `β₂`.
+    pub b2: f32,
+    /// `1 − β₁`.
+    pub one_m_b1: f32,
+    /// `1 − β₂`.
+    pub one_m_b2: f32,
+    /// `ε`.
+    pub eps: f32,
+}
+
+impl AdamStep {
+    /// One element, in the order of `optim`'s portable update (`f32` arithmetic, no fusing).
+    #[inline(always)]
+    fn scalar(&self, p: &mut f32, g: f32, m: &mut f32, v: &mut f32) {
+        *m = self.b1 * *m + self.one_m_b1 * g;
+        *v = self.b2 * *v + self.one_m_b2 * g * g;
+        *p -= self.step_size * *m / (v.sqrt() * self.inv_sqrt_bc2 + self.eps);
+    }
+}
+
+/// One Adam step over a whole parameter vector (serially) that also reports whether every
+/// new parameter is finite.
+///
+/// Every element gets exactly the arithmetic of `optim`'s portable update, so the parameters
+/// and moments are bit-identical to it. Unlike `Adam::step` it does not check the gradient
+/// first: a non-finite gradient entry makes its parameter non-finite (`m` or the ratio
+/// `m / √v` is then NaN or infinite), so it shows in the result, after the update.
+///
+/// Returns `None` (nothing touched) when the kernel cannot run here or the lengths differ;
+/// `Some(true)` when every new parameter is finite.
+pub fn adam_f32(
+    k: &AdamStep,
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+) -> Option<bool> {
+    let n = p.len();
+    if !available() || g.len() != n || m.len() != n || v.len() != n {
+        return None;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: AVX-512 F is present; the four slices have the same length.
+        Some(unsafe { x86::adam(k, p, g, m, v) })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = k;
+        None
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::KC;
     use std::arch::x86_64::*;
+
+    use super::AdamStep;
+
+    /// The Adam update of 16 lanes, in the order of [`AdamStep::scalar`].
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn adam16(k: &AdamStep, p: __m512, g: __m512, m: __m512, v: __m512) -> [__m512; 3] {
+        let m = _mm512_add_ps(
+            _mm512_mul_ps(_mm512_set1_ps(k.b1), m),
+            _mm512_mul_ps(_mm512_set1_ps(k.one_m_b1), g),
+        );
+        let v = _mm512_add_ps(
+            _mm512_mul_ps(_mm512_set1_ps(k.b2), v),
+            _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(k.one_m_b2), g), g),
+        );
+        let den = _mm512_add_ps(
+            _mm512_mul_ps(_mm512_sqrt_ps(v), _mm512_set1_ps(k.inv_sqrt_bc2)),
+            _mm512_set1_ps(k.eps),
+        );
+        let p = _mm512_sub_ps(
+            p,
+            _mm512_div_ps(_mm512_mul_ps(_mm512_set1_ps(k.step_size), m), den),
+        );
+        [p, m, v]
+    }
+
+    /// See [`super::adam_f32`]. The finiteness check: `x − x` is 0 for a finite `x` and NaN
+    /// otherwise, and a sum with a NaN in it stays NaN.
+    ///
+    /// # Safety
+    /// AVX-512 F must be present; the four slices have the same length.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn adam(
+        k: &AdamStep,
+        p: &mut [f32],
+        g: &[f32],
+        m: &mut [f32],
+        v: &mut [f32],
+    ) -> bool {
+        let n = p.len();
+        let (pp, gp, mp, vp) = (p.as_mut_ptr(), g.as_ptr(), m.as_mut_ptr(), v.as_mut_ptr());
+        let mut acc = [_mm512_setzero_ps(); 2];
+        let mut i = 0;
+        // Two vectors per round: independent divisions in flight.
+        while i + 32 <= n {
+            for (h, a) in acc.iter_mut().enumerate() {
+                let e = i + 16 * h;
+                // SAFETY: 16 elements from `e`, `e + 16 ≤ n`.
+                unsafe {
+                    let [np, nm, nv] = adam16(
+                        k,
+                        _mm512_loadu_ps(pp.add(e)),
+                        _mm512_loadu_ps(gp.add(e)),
+                        _mm512_loadu_ps(mp.add(e)),
+                        _mm512_loadu_ps(vp.add(e)),
+                    );
+                    _mm512_storeu_ps(pp.add(e), np);
+                    _mm512_storeu_ps(mp.add(e), nm);
+                    _mm512_storeu_ps(vp.add(e), nv);
+                    *a = _mm512_add_ps(*a, _mm512_sub_ps(np, np));
+                }
+            }
+            i += 32;
+        }
+        let mut finite = true;
+        for e in i..n {
+            // SAFETY: `e < n`.
+            let (pe, me, ve) = unsafe { (&mut *pp.add(e), &mut *mp.add(e), &mut *vp.add(e)) };
+            // SAFETY: `e < n`.
+            k.scalar(pe, unsafe { *gp.add(e) }, me, ve);
+            finite &= pe.is_finite();
+        }
+        let sum = _mm512_add_ps(acc[0], acc[1]);
+        finite && _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(sum, sum) == 0
+    }
+
+    /// Rows and columns of a cache block of [`transpose`].
+    const TR_BLOCK: usize = 32;
+
+    /// See [`super::transpose_f32`].
+    ///
+    /// # Safety
+    /// AVX-512 F must be present; `src.len()` and `dst.len()` at least `rows · cols`. Full
+    /// 16 × 16 blocks read columns `j0 .. j0 + 16` at rows `i0 .. i0 + 16` (`i0 + 16 ≤ rows`,
+    /// `j0 + 16 ≤ cols`) and write the mirrored block; the edges go element by element.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
+        let (sp, dp) = (src.as_ptr(), dst.as_mut_ptr());
+        let (rb, cb) = (rows - rows % 16, cols - cols % 16);
+        // 16 × 16 register blocks, row blocks outer, in 32 × 32 cache blocks: 256 × 256 took
+        // 11.6 µs this way against 16.0 µs down whole block columns (64 × 64: 15.4, 16 × 16:
+        // 11.9; a 256-float leading dimension maps a block column onto few cache sets).
+        for ib in (0..rb).step_by(TR_BLOCK) {
+            for jb in (0..cb).step_by(TR_BLOCK) {
+                for i0 in (ib..rb.min(ib + TR_BLOCK)).step_by(16) {
+                    for j0 in (jb..cb.min(jb + TR_BLOCK)).step_by(16) {
+                        // SAFETY: a full block inside both matrices (see the contract).
+                        unsafe {
+                            let mut r = [_mm512_setzero_ps(); 16];
+                            for (q, x) in r.iter_mut().enumerate() {
+                                *x = _mm512_loadu_ps(sp.add(i0 + (j0 + q) * rows));
+                            }
+                            transpose16(&mut r);
+                            for (q, x) in r.iter().enumerate() {
+                                _mm512_storeu_ps(dp.add(j0 + (i0 + q) * cols), *x);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // The edges: rows `rb ..` of every column, and columns `cb ..` of rows `0 .. rb`.
+        for j in 0..cols {
+            let from = if j < cb { rb } else { 0 };
+            for i in from..rows {
+                // SAFETY: `i < rows`, `j < cols`.
+                unsafe { *dp.add(j + i * cols) = *sp.add(i + j * rows) };
+            }
+        }
+    }
+
+    /// Transposes the 16 × 16 block whose columns are `r[0..16]` (so that `r[q]` becomes row
+    /// `q`): pairs of lanes, then pairs of pairs, then 128-bit quarters twice.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn transpose16(r: &mut [__m512; 16]) {
+        let mut t = [_mm512_setzero_ps(); 16];
+        for q in 0..8 {
+            t[2 * q] = _mm512_unpacklo_ps(r[2 * q], r[2 * q + 1]);
+            t[2 * q + 1] = _mm512_unpackhi_ps(r[2 * q], r[2 * q + 1]);
+        }
+        for q in 0..4 {
+            for h in 0..2 {
+                let (a, b) = (
+                    _mm512_castps_pd(t[4 * q + h]),
+                    _mm512_castps_pd(t[4 * q + 2 + h]),
+                );
+                r[4 * q + 2 * h] = _mm512_castpd_ps(_mm512_unpacklo_pd(a, b));
+                r[4 * q + 2 * h + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(a, b));
+            }
+        }
+        for q in 0..2 {
+            for h in 0..4 {
+                let (a, b) = (r[8 * q + h], r[8 * q + 4 + h]);
+                t[8 * q + h] = _mm512_shuffle_f32x4::<0x88>(a, b);
+                t[8 * q + 4 + h] = _mm512_shuffle_f32x4::<0xdd>(a, b);
+            }
+        }
+        for h in 0..8 {
+            let (a, b) = (t[h], t[8 + h]);
+            r[h] = _mm512_shuffle_f32x4::<0x88>(a, b);
+            r[8 + h] = _mm512_shuffle_f32x4::<0xdd>(a, b);
+        }
+    }
 
     /// Rows per tile: two 16-lane registers.
     const MR: usize = 32;
@@ -348,6 +599,98 @@ mod tests {
                     .all(|(x, y)| x.to_bits() == y.to_bits())
             );
         }
+    }
+
+    #[test]
+    fn transpose_moves_every_element() {
+        if !available() {
+            return;
+        }
+        for &(rows, cols) in &[
+            (256, 256),
+            (16, 16),
+            (256, 11),
+            (11, 256),
+            (33, 47),
+            (1, 5),
+            (64, 400),
+        ] {
+            let src = values(rows * cols, (rows * 1000 + cols) as u64);
+            let mut dst = vec![f32::NAN; rows * cols];
+            assert!(transpose_f32(&src, rows, cols, &mut dst));
+            for i in 0..rows {
+                for j in 0..cols {
+                    assert_eq!(
+                        dst[j + i * cols].to_bits(),
+                        src[i + j * rows].to_bits(),
+                        "{rows}×{cols} at ({i}, {j})"
+                    );
+                }
+            }
+        }
+        let mut short = vec![0.0; 15];
+        assert!(!transpose_f32(&[0.0; 16], 4, 4, &mut short));
+    }
+
+    /// The SIMD Adam pass against the portable `Adam::step`: parameters and both moments bit
+    /// for bit over several steps (vector body and scalar tail), and non-finite values seen.
+    #[test]
+    fn adam_equals_the_portable_update_bit_for_bit() {
+        use crate::optim::{Adam, AdamConfig};
+        if !available() {
+            return;
+        }
+        let step_of = |k: crate::optim::AdamKernel<f32>| AdamStep {
+            step_size: k.step_size,
+            inv_sqrt_bc2: k.inv_sqrt_bc2,
+            b1: k.b1,
+            b2: k.b2,
+            one_m_b1: k.one_m_b1,
+            one_m_b2: k.one_m_b2,
+            eps: k.eps,
+        };
+        let n = 32 * 40 + 21;
+        let cfg = AdamConfig::with_lr(3e-4);
+        let (mut portable, mut fused) = (
+            Adam::<f32>::new(n, cfg).unwrap(),
+            Adam::<f32>::new(n, cfg).unwrap(),
+        );
+        let mut p1 = values(n, 11);
+        let mut p2 = p1.clone();
+        for step in 0..5 {
+            let g: Vec<f32> = values(n, 20 + step).iter().map(|x| x * 0.01).collect();
+            portable.step(&mut p1, &g).unwrap();
+            let (k, m, v) = fused.begin_external(&p2, &g).unwrap();
+            let k = step_of(k);
+            assert_eq!(adam_f32(&k, &mut p2, &g, m, v), Some(true));
+            let bits = |x: &[f32]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&p1), bits(&p2), "params after step {step}");
+            assert_eq!(portable, fused, "moments after step {step}");
+        }
+        // A non-finite gradient entry, in the vector body and in the tail.
+        for at in [5, n - 3] {
+            let mut g = vec![0.001f32; n];
+            g[at] = f32::INFINITY;
+            let (k, m, v) = fused.begin_external(&p2, &g).unwrap();
+            let k = step_of(k);
+            let mut p = p2.clone();
+            assert_eq!(adam_f32(&k, &mut p, &g, m, v), Some(false), "inf at {at}");
+            assert!(!p[at].is_finite());
+        }
+        let mut short = vec![0.0; 3];
+        let k = AdamStep {
+            step_size: 1.0,
+            inv_sqrt_bc2: 1.0,
+            b1: 0.9,
+            b2: 0.999,
+            one_m_b1: 0.1,
+            one_m_b2: 0.001,
+            eps: 1e-8,
+        };
+        assert_eq!(
+            adam_f32(&k, &mut short, &[0.0; 2], &mut [0.0; 3], &mut [0.0; 3]),
+            None
+        );
     }
 
     #[test]

@@ -116,9 +116,10 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
         // The paper's critic: per step the two forward products, ∂W for both hidden layers
         // and Wᵀδ into the first one; per values chunk the two forward products. With the
         // kernel: ∂W of the second layer at 234 rows (transposed B, inner dimension 234,
-        // 256 columns) and Wᵀδ (row-major A) at both sizes.
+        // 256 columns) and Wᵀδ (row-major A) at 234 rows; at 34 rows Wᵀδ reads the critic's
+        // `Wᵀ` copy with the kernel too.
         if k {
-            check::<f32>(11, vec![256, 256], (2, 1), 0);
+            check::<f32>(11, vec![256, 256], (2, 0), 0);
         } else {
             check::<f32>(11, vec![256, 256], (5, 5), 2);
         }
@@ -129,10 +130,10 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
     on_pool(2, || {
         // Every product split in two: both forward products and Wᵀδ by samples, ∂W of the
         // second layer by its 256 input columns, ∂W of the first (11 inputs) by its rows.
-        // With the kernel: ∂W of the second layer and Wᵀδ at 234 rows, Wᵀδ at 34 (one
-        // thread).
+        // With the kernel: ∂W of the second layer and Wᵀδ at 234 rows; nothing at 34 (one
+        // thread, the `Wᵀ` copy as above).
         if k {
-            check::<f32>(11, vec![256, 256], (2 + 2, 1), 0);
+            check::<f32>(11, vec![256, 256], (2 + 2, 0), 0);
         } else {
             check::<f32>(11, vec![256, 256], (2 + 2 + 2 + 2 + 2, 5), 4);
         }
