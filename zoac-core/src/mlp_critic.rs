@@ -154,12 +154,15 @@ mod sealed {
 
         /// [`crate::simd::adam_f32`] with the step constants `[step_size, inv_sqrt_bc2, b1, b2,
         /// 1 − b1, 1 − b2, eps]`; `None` (nothing done) where it cannot run.
+        #[allow(clippy::too_many_arguments)]
         fn adam_fused(
             _k: [Self; 7],
             _p: &mut [Self],
             _g: &[Self],
             _m: &mut [Self],
             _v: &mut [Self],
+            _mats: &[(usize, usize, usize)],
+            _wt: &mut [Self],
         ) -> Option<bool> {
             None
         }
@@ -188,12 +191,15 @@ mod sealed {
             crate::simd::available()
         }
 
+        #[allow(clippy::too_many_arguments)]
         fn adam_fused(
             k: [f32; 7],
             p: &mut [f32],
             g: &[f32],
             m: &mut [f32],
             v: &mut [f32],
+            mats: &[(usize, usize, usize)],
+            wt: &mut [f32],
         ) -> Option<bool> {
             let [step_size, inv_sqrt_bc2, b1, b2, one_m_b1, one_m_b2, eps] = k;
             let k = crate::simd::AdamStep {
@@ -205,7 +211,7 @@ mod sealed {
                 one_m_b2,
                 eps,
             };
-            crate::simd::adam_f32(&k, p, g, m, v)
+            crate::simd::adam_f32(&k, p, g, m, v, mats, wt)
         }
     }
     impl Sealed for f64 {}
@@ -1275,11 +1281,11 @@ impl<T: CriticScalar> MlpCritic<T> {
         })
     }
 
-    /// The Adam step by the SIMD pass, then `Wᵀ` refreshed if `use_wt`. A non-finite gradient entry is
+    /// The Adam step by the SIMD pass, which refreshes `Wᵀ` too if `use_wt`. A non-finite gradient entry is
     /// reported after the update (the weights are then not usable either). Returns whether
     /// every new weight is finite.
     fn adam_step_fused(&mut self, block: usize, use_wt: bool) -> Result<bool> {
-        let grad = &self.scratch.grad;
+        let Scratch { grad, wt, mats, .. } = &mut self.scratch;
         let (k, m, v) = self.adam.begin_external(&self.params, grad)?;
         let consts = [
             k.step_size,
@@ -1290,7 +1296,11 @@ impl<T: CriticScalar> MlpCritic<T> {
             k.one_m_b2,
             k.eps,
         ];
-        let finite = T::adam_fused(consts, &mut self.params, grad, m, v)
+        let (mats, wt): (&[_], &mut [T]) = match wt.get_mut(WT_PAD..) {
+            Some(wt) if use_wt => (mats, wt),
+            _ => (&[], &mut []),
+        };
+        let finite = T::adam_fused(consts, &mut self.params, grad, m, v, mats, wt)
             .ok_or_else(|| scratch_error(self.params.len(), grad.len()))?;
         if !finite && let Some(index) = crate::error::first_non_finite(grad, block) {
             let value = grad.get(index).map_or(f64::NAN, |g| g.as_f64());
@@ -1299,9 +1309,6 @@ impl<T: CriticScalar> MlpCritic<T> {
                 index,
                 value,
             });
-        }
-        if use_wt && !self.transpose_all() {
-            return Err(scratch_error(self.params.len(), self.scratch.wt.len()));
         }
         Ok(finite)
     }

@@ -155,30 +155,45 @@ impl AdamStep {
 }
 
 /// One Adam step over a whole parameter vector (serially) that also reports whether every
-/// new parameter is finite.
+/// new parameter is finite and refreshes the transposed copies of some weight matrices.
 ///
 /// Every element gets exactly the arithmetic of `optim`'s portable update, so the parameters
 /// and moments are bit-identical to it. Unlike `Adam::step` it does not check the gradient
 /// first: a non-finite gradient entry makes its parameter non-finite (`m` or the ratio
 /// `m / √v` is then NaN or infinite), so it shows in the result, after the update.
 ///
-/// Returns `None` (nothing touched) when the kernel cannot run here or the lengths differ;
-/// `Some(true)` when every new parameter is finite.
+/// `mats` lists `(offset, rows, cols)` matrices inside `p` (column-major, sorted by offset,
+/// disjoint); the transpose of each (column-major `cols × rows`) is written to the same offset
+/// of `wt`, 16 columns at a time right after their update, while they are still in cache.
+///
+/// Returns `None` (nothing touched) when the kernel cannot run here or a length or matrix does
+/// not fit; `Some(true)` when every new parameter is finite.
 pub fn adam_f32(
     k: &AdamStep,
     p: &mut [f32],
     g: &[f32],
     m: &mut [f32],
     v: &mut [f32],
+    mats: &[(usize, usize, usize)],
+    wt: &mut [f32],
 ) -> Option<bool> {
     let n = p.len();
     if !available() || g.len() != n || m.len() != n || v.len() != n {
         return None;
     }
+    let mut end = 0;
+    for &(offset, rows, cols) in mats {
+        let last = offset.checked_add(rows.checked_mul(cols)?)?;
+        if offset < end || last > n || last > wt.len() {
+            return None;
+        }
+        end = last;
+    }
     #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: AVX-512 F is present; the four slices have the same length.
-        Some(unsafe { x86::adam(k, p, g, m, v) })
+        // SAFETY: AVX-512 F is present; the four vectors have the same length and every
+        // matrix lies inside them and inside `wt` (checked above).
+        Some(unsafe { x86::adam(k, p, g, m, v, mats, wt) })
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -217,11 +232,11 @@ mod x86 {
         [p, m, v]
     }
 
-    /// See [`super::adam_f32`]. The finiteness check: `x − x` is 0 for a finite `x` and NaN
-    /// otherwise, and a sum with a NaN in it stays NaN.
+    /// See [`super::adam_f32`].
     ///
     /// # Safety
-    /// AVX-512 F must be present; the four slices have the same length.
+    /// AVX-512 F must be present; the four vectors have the same length; every matrix of
+    /// `mats` lies inside them and inside `wt`, sorted and disjoint.
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn adam(
         k: &AdamStep,
@@ -229,42 +244,131 @@ mod x86 {
         g: &[f32],
         m: &mut [f32],
         v: &mut [f32],
+        mats: &[(usize, usize, usize)],
+        wt: &mut [f32],
     ) -> bool {
         let n = p.len();
-        let (pp, gp, mp, vp) = (p.as_mut_ptr(), g.as_ptr(), m.as_mut_ptr(), v.as_mut_ptr());
-        let mut acc = [_mm512_setzero_ps(); 2];
-        let mut i = 0;
-        // Two vectors per round: independent divisions in flight.
-        while i + 32 <= n {
-            for (h, a) in acc.iter_mut().enumerate() {
-                let e = i + 16 * h;
-                // SAFETY: 16 elements from `e`, `e + 16 ≤ n`.
-                unsafe {
-                    let [np, nm, nv] = adam16(
-                        k,
-                        _mm512_loadu_ps(pp.add(e)),
-                        _mm512_loadu_ps(gp.add(e)),
-                        _mm512_loadu_ps(mp.add(e)),
-                        _mm512_loadu_ps(vp.add(e)),
-                    );
-                    _mm512_storeu_ps(pp.add(e), np);
-                    _mm512_storeu_ps(mp.add(e), nm);
-                    _mm512_storeu_ps(vp.add(e), nv);
-                    *a = _mm512_add_ps(*a, _mm512_sub_ps(np, np));
+        let mut s = Pass {
+            k,
+            p: p.as_mut_ptr(),
+            g: g.as_ptr(),
+            m: m.as_mut_ptr(),
+            v: v.as_mut_ptr(),
+            acc: [_mm512_setzero_ps(); 2],
+            finite: true,
+        };
+        let wp = wt.as_mut_ptr();
+        let mut at = 0;
+        for &(offset, rows, cols) in mats {
+            // SAFETY: `[at, offset)` and the matrix's elements are inside the vectors, the
+            // matrix inside `wt`.
+            unsafe {
+                s.range(at, offset);
+                let mut j0 = 0;
+                while j0 < cols {
+                    let nj = 16.min(cols - j0);
+                    let first = offset + j0 * rows;
+                    s.range(first, first + nj * rows);
+                    transpose_cols(s.p.add(offset), rows, cols, j0, nj, wp.add(offset));
+                    j0 += nj;
                 }
             }
-            i += 32;
+            at = offset + rows * cols;
         }
-        let mut finite = true;
-        for e in i..n {
-            // SAFETY: `e < n`.
-            let (pe, me, ve) = unsafe { (&mut *pp.add(e), &mut *mp.add(e), &mut *vp.add(e)) };
-            // SAFETY: `e < n`.
-            k.scalar(pe, unsafe { *gp.add(e) }, me, ve);
-            finite &= pe.is_finite();
+        // SAFETY: `[at, n)` is inside the vectors.
+        unsafe { s.range(at, n) };
+        let sum = _mm512_add_ps(s.acc[0], s.acc[1]);
+        s.finite && _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(sum, sum) == 0
+    }
+
+    /// The state of one Adam pass. The finiteness check: `x − x` is 0 for a finite `x` and
+    /// NaN otherwise, and a sum with a NaN in it stays NaN.
+    struct Pass<'a> {
+        k: &'a AdamStep,
+        p: *mut f32,
+        g: *const f32,
+        m: *mut f32,
+        v: *mut f32,
+        acc: [__m512; 2],
+        finite: bool,
+    }
+
+    impl Pass<'_> {
+        /// Updates elements `[lo, hi)`.
+        ///
+        /// # Safety
+        /// AVX-512 F must be present; `hi` at most the vectors' length.
+        #[target_feature(enable = "avx512f")]
+        unsafe fn range(&mut self, lo: usize, hi: usize) {
+            let k = self.k;
+            let (pp, gp, mp, vp) = (self.p, self.g, self.m, self.v);
+            let mut i = lo;
+            // Two vectors per round: independent divisions in flight.
+            while i + 32 <= hi {
+                for (h, a) in self.acc.iter_mut().enumerate() {
+                    let e = i + 16 * h;
+                    // SAFETY: 16 elements from `e`, `e + 16 ≤ hi`.
+                    unsafe {
+                        let [np, nm, nv] = adam16(
+                            k,
+                            _mm512_loadu_ps(pp.add(e)),
+                            _mm512_loadu_ps(gp.add(e)),
+                            _mm512_loadu_ps(mp.add(e)),
+                            _mm512_loadu_ps(vp.add(e)),
+                        );
+                        _mm512_storeu_ps(pp.add(e), np);
+                        _mm512_storeu_ps(mp.add(e), nm);
+                        _mm512_storeu_ps(vp.add(e), nv);
+                        *a = _mm512_add_ps(*a, _mm512_sub_ps(np, np));
+                    }
+                }
+                i += 32;
+            }
+            for e in i..hi {
+                // SAFETY: `e < hi`.
+                let (pe, me, ve) = unsafe { (&mut *pp.add(e), &mut *mp.add(e), &mut *vp.add(e)) };
+                // SAFETY: `e < hi`.
+                k.scalar(pe, unsafe { *gp.add(e) }, me, ve);
+                self.finite &= pe.is_finite();
+            }
         }
-        let sum = _mm512_add_ps(acc[0], acc[1]);
-        finite && _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(sum, sum) == 0
+    }
+
+    /// Columns `j0 .. j0 + nj` (`nj ≤ 16`) of the column-major `rows × cols` matrix at `sp`
+    /// written transposed to `dp` (column-major `cols × rows`): 16 × 16 register blocks, the
+    /// rows past the last full block (or all rows of a narrower group) one by one.
+    ///
+    /// # Safety
+    /// AVX-512 F must be present; `sp` and `dp` hold `rows · cols` elements, `j0 + nj ≤ cols`.
+    #[target_feature(enable = "avx512f")]
+    unsafe fn transpose_cols(
+        sp: *const f32,
+        rows: usize,
+        cols: usize,
+        j0: usize,
+        nj: usize,
+        dp: *mut f32,
+    ) {
+        let full = if nj == 16 { rows - rows % 16 } else { 0 };
+        for i0 in (0..full).step_by(16) {
+            // SAFETY: a full block inside both matrices.
+            unsafe {
+                let mut r = [_mm512_setzero_ps(); 16];
+                for (q, x) in r.iter_mut().enumerate() {
+                    *x = _mm512_loadu_ps(sp.add(i0 + (j0 + q) * rows));
+                }
+                transpose16(&mut r);
+                for (q, x) in r.iter().enumerate() {
+                    _mm512_storeu_ps(dp.add(j0 + (i0 + q) * cols), *x);
+                }
+            }
+        }
+        for j in j0..j0 + nj {
+            for i in full..rows {
+                // SAFETY: `i < rows`, `j < cols`.
+                unsafe { *dp.add(j + i * cols) = *sp.add(i + j * rows) };
+            }
+        }
     }
 
     /// Rows and columns of a cache block of [`transpose`].
@@ -649,7 +753,7 @@ mod tests {
             one_m_b2: k.one_m_b2,
             eps: k.eps,
         };
-        let n = 32 * 40 + 21;
+        let n = 32 * 80 + 21;
         let cfg = AdamConfig::with_lr(3e-4);
         let (mut portable, mut fused) = (
             Adam::<f32>::new(n, cfg).unwrap(),
@@ -662,11 +766,52 @@ mod tests {
             portable.step(&mut p1, &g).unwrap();
             let (k, m, v) = fused.begin_external(&p2, &g).unwrap();
             let k = step_of(k);
-            assert_eq!(adam_f32(&k, &mut p2, &g, m, v), Some(true));
+            assert_eq!(adam_f32(&k, &mut p2, &g, m, v, &[], &mut []), Some(true));
             let bits = |x: &[f32]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&p1), bits(&p2), "params after step {step}");
             assert_eq!(portable, fused, "moments after step {step}");
         }
+        // With transposed copies of two matrices inside the vector (16-column groups, a
+        // narrower last group, rows past the last full block): the same update, and each copy
+        // is the transpose of the updated matrix.
+        let mats = [(7, 40, 37), (7 + 40 * 37 + 3, 32, 17)];
+        let g: Vec<f32> = values(n, 30).iter().map(|x| x * 0.01).collect();
+        let mut p3 = p2.clone();
+        let (k, m, v) = portable.begin_external(&p2, &g).unwrap();
+        assert_eq!(
+            adam_f32(&step_of(k), &mut p2, &g, m, v, &[], &mut []),
+            Some(true)
+        );
+        let (k, m, v) = fused.begin_external(&p3, &g).unwrap();
+        let mut wt = vec![f32::NAN; n];
+        assert_eq!(
+            adam_f32(&step_of(k), &mut p3, &g, m, v, &mats, &mut wt),
+            Some(true)
+        );
+        assert_eq!(portable, fused);
+        assert!(p2.iter().zip(&p3).all(|(a, b)| a.to_bits() == b.to_bits()));
+        for &(off, rows, cols) in &mats {
+            for i in 0..rows {
+                for j in 0..cols {
+                    assert_eq!(
+                        wt[off + j + i * cols].to_bits(),
+                        p3[off + i + j * rows].to_bits()
+                    );
+                }
+            }
+        }
+        assert_eq!(
+            adam_f32(
+                &step_of(k),
+                &mut p3,
+                &g,
+                &mut [0.0; 1],
+                &mut [0.0; 1],
+                &[],
+                &mut []
+            ),
+            None
+        );
         // A non-finite gradient entry, in the vector body and in the tail.
         for at in [5, n - 3] {
             let mut g = vec![0.001f32; n];
@@ -674,7 +819,11 @@ mod tests {
             let (k, m, v) = fused.begin_external(&p2, &g).unwrap();
             let k = step_of(k);
             let mut p = p2.clone();
-            assert_eq!(adam_f32(&k, &mut p, &g, m, v), Some(false), "inf at {at}");
+            assert_eq!(
+                adam_f32(&k, &mut p, &g, m, v, &[], &mut []),
+                Some(false),
+                "inf at {at}"
+            );
             assert!(!p[at].is_finite());
         }
         let mut short = vec![0.0; 3];
@@ -688,7 +837,15 @@ mod tests {
             eps: 1e-8,
         };
         assert_eq!(
-            adam_f32(&k, &mut short, &[0.0; 2], &mut [0.0; 3], &mut [0.0; 3]),
+            adam_f32(
+                &k,
+                &mut short,
+                &[0.0; 2],
+                &mut [0.0; 3],
+                &mut [0.0; 3],
+                &[],
+                &mut []
+            ),
             None
         );
     }
