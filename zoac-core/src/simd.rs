@@ -352,22 +352,40 @@ mod x86 {
         let full = if nj == 16 { rows - rows % 16 } else { 0 };
         for i0 in (0..full).step_by(16) {
             // SAFETY: a full block inside both matrices.
-            unsafe {
-                let mut r = [_mm512_setzero_ps(); 16];
-                for (q, x) in r.iter_mut().enumerate() {
-                    *x = _mm512_loadu_ps(sp.add(i0 + (j0 + q) * rows));
-                }
-                transpose16(&mut r);
-                for (q, x) in r.iter().enumerate() {
-                    _mm512_storeu_ps(dp.add(j0 + (i0 + q) * cols), *x);
-                }
-            }
+            unsafe { block16(sp, rows, cols, i0, j0, dp) };
         }
         for j in j0..j0 + nj {
             for i in full..rows {
                 // SAFETY: `i < rows`, `j < cols`.
                 unsafe { *dp.add(j + i * cols) = *sp.add(i + j * rows) };
             }
+        }
+    }
+
+    /// The 16 × 16 block at rows `i0 ..`, columns `j0 ..` of the column-major `rows × cols`
+    /// matrix at `sp`, written transposed to `dp` (column-major `cols × rows`).
+    ///
+    /// # Safety
+    /// AVX-512 F must be present; `i0 + 16 ≤ rows`, `j0 + 16 ≤ cols`, both matrices in bounds.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn block16(
+        sp: *const f32,
+        rows: usize,
+        cols: usize,
+        i0: usize,
+        j0: usize,
+        dp: *mut f32,
+    ) {
+        let mut r = [_mm512_setzero_ps(); 16];
+        for (q, x) in r.iter_mut().enumerate() {
+            // SAFETY: row `i0 ..` of column `j0 + q`, in bounds by the contract.
+            *x = unsafe { _mm512_loadu_ps(sp.add(i0 + (j0 + q) * rows)) };
+        }
+        transpose16(&mut r);
+        for (q, x) in r.iter().enumerate() {
+            // SAFETY: row `i0 + q` of the transpose, columns `j0 ..`, in bounds.
+            unsafe { _mm512_storeu_ps(dp.add(j0 + (i0 + q) * cols), *x) };
         }
     }
 
@@ -392,16 +410,7 @@ mod x86 {
                 for i0 in (ib..rb.min(ib + TR_BLOCK)).step_by(16) {
                     for j0 in (jb..cb.min(jb + TR_BLOCK)).step_by(16) {
                         // SAFETY: a full block inside both matrices (see the contract).
-                        unsafe {
-                            let mut r = [_mm512_setzero_ps(); 16];
-                            for (q, x) in r.iter_mut().enumerate() {
-                                *x = _mm512_loadu_ps(sp.add(i0 + (j0 + q) * rows));
-                            }
-                            transpose16(&mut r);
-                            for (q, x) in r.iter().enumerate() {
-                                _mm512_storeu_ps(dp.add(j0 + (i0 + q) * cols), *x);
-                            }
-                        }
+                        unsafe { block16(sp, rows, cols, i0, j0, dp) };
                     }
                 }
             }
