@@ -147,6 +147,22 @@ mod sealed {
             false
         }
 
+        /// [`crate::simd::grad_adam_f32`] with the step constants as in [`Sealed::adam_fused`];
+        /// `None` (nothing done) where it cannot run.
+        #[allow(clippy::too_many_arguments)]
+        fn grad_adam_kernel(
+            _k: [Self; 7],
+            _dims: (usize, usize, usize),
+            _delta: &[Self],
+            _acts: &[Self],
+            _p: &mut [Self],
+            _mo: &mut [Self],
+            _vo: &mut [Self],
+            _wt: &mut [Self],
+        ) -> Option<bool> {
+            None
+        }
+
         /// Whether [`Sealed::adam_fused`] runs here.
         fn adam_fused_available() -> bool {
             false
@@ -161,6 +177,7 @@ mod sealed {
             _g: &[Self],
             _m: &mut [Self],
             _v: &mut [Self],
+            _base: usize,
             _mats: &[(usize, usize, usize)],
             _wt: &mut [Self],
         ) -> Option<bool> {
@@ -192,29 +209,48 @@ mod sealed {
         }
 
         #[allow(clippy::too_many_arguments)]
+        fn grad_adam_kernel(
+            k: [f32; 7],
+            dims: (usize, usize, usize),
+            delta: &[f32],
+            acts: &[f32],
+            p: &mut [f32],
+            mo: &mut [f32],
+            vo: &mut [f32],
+            wt: &mut [f32],
+        ) -> Option<bool> {
+            crate::simd::grad_adam_f32(&step(k), dims, delta, acts, p, mo, vo, wt)
+        }
+
+        #[allow(clippy::too_many_arguments)]
         fn adam_fused(
             k: [f32; 7],
             p: &mut [f32],
             g: &[f32],
             m: &mut [f32],
             v: &mut [f32],
+            base: usize,
             mats: &[(usize, usize, usize)],
             wt: &mut [f32],
         ) -> Option<bool> {
-            let [step_size, inv_sqrt_bc2, b1, b2, one_m_b1, one_m_b2, eps] = k;
-            let k = crate::simd::AdamStep {
-                step_size,
-                inv_sqrt_bc2,
-                b1,
-                b2,
-                one_m_b1,
-                one_m_b2,
-                eps,
-            };
-            crate::simd::adam_f32(&k, p, g, m, v, mats, wt)
+            crate::simd::adam_f32(&step(k), p, g, m, v, base, mats, wt)
         }
     }
     impl Sealed for f64 {}
+
+    /// The step constants `[step_size, inv_sqrt_bc2, b1, b2, 1 − b1, 1 − b2, eps]`.
+    fn step(k: [f32; 7]) -> crate::simd::AdamStep {
+        let [step_size, inv_sqrt_bc2, b1, b2, one_m_b1, one_m_b2, eps] = k;
+        crate::simd::AdamStep {
+            step_size,
+            inv_sqrt_bc2,
+            b1,
+            b2,
+            one_m_b1,
+            one_m_b2,
+            eps,
+        }
+    }
 }
 
 impl CriticScalar for f32 {
@@ -395,6 +431,23 @@ struct Scratch<T> {
     wt: Vec<T>,
     /// The weight matrices kept transposed in `wt`: (offset, rows, columns).
     mats: Vec<(usize, usize, usize)>,
+}
+
+// Tests compare the SIMD fit path with the portable one on the same machine.
+#[cfg(test)]
+thread_local! {
+    static PORTABLE_FIT: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+#[cfg(test)]
+fn portable_fit_for_tests() -> bool {
+    PORTABLE_FIT.with(|c| c.get())
+}
+
+#[cfg(not(test))]
+#[inline]
+fn portable_fit_for_tests() -> bool {
+    false
 }
 
 /// Largest minibatch whose fit keeps `Wᵀ` copies: refreshing them costs ≈ 12 µs per step
@@ -788,13 +841,14 @@ fn forward<T: CriticScalar>(
 #[allow(clippy::too_many_arguments)] // the scratch buffers it fills, each borrowed separately
 fn backward<T: CriticScalar>(
     layers: &[Layer],
-    params: &[T],
+    params: &mut [T],
     x: &[T],
     acts: &[Vec<T>],
     delta: &mut [Vec<T>; 2],
     grad: &mut [T],
     row_blocks: &mut [T],
-    wt: Option<&[T]>,
+    mut wt: Option<&mut [T]>,
+    mut fused: Option<&mut FusedStep<'_, T>>,
     n: usize,
     lanes: usize,
 ) -> Result<()> {
@@ -866,11 +920,22 @@ fn backward<T: CriticScalar>(
         let d = sub(d_cur, 0, fo * n)?;
         let block = sub_mut(grad, layer.w, layer.len())?;
         let (gw, gb) = block.split_at_mut(layer.w_len());
+        // This layer's ∂W goes straight into its Adam step (after Wᵀ δ, which reads the old
+        // weights' copy) when that is asked for and bit-identical: a product the kernel takes
+        // (no dimension ≤ SMALL_DIM) with one inner block.
+        let fuse = fused.as_ref().is_some_and(|f| f.layer == l)
+            && wt.is_some()
+            && fo > SMALL_DIM
+            && fi > SMALL_DIM
+            && n > SMALL_DIM
+            && n <= crate::simd::KC;
         // ∂W = δ Aᵀ (Aᵀ a strided view of the fan_in × n activations), split by columns of ∂W;
         // with too few columns (a thin first layer) by rows instead, each row block computed
         // into `row_blocks` and copied into place.
         let (cols_block, rows_block) = (split_block(fi, lanes), split_block(fo, lanes));
-        if cols_block < fi || rows_block == fo {
+        if fuse {
+            // Below, after Wᵀ δ.
+        } else if cols_block < fi || rows_block == fo {
             par_blocks(gw, fo, cols_block, |j0, part| {
                 let nj = part.len() / fo;
                 let at = Op {
@@ -914,7 +979,7 @@ fn backward<T: CriticScalar>(
         if l > 0 {
             // Wᵀ δ, then ⊙ (1 − a²). `Wᵀ` is the copy in `wt` when there is one, else a
             // strided view of the fan_out × fan_in weights (the same numbers either way).
-            let wt_op = match wt {
+            let wt_op = match wt.as_deref() {
                 Some(wt) => Op::col_major(sub(wt, layer.w, layer.w_len())?, fi, fo),
                 None => Op::col_major(sub(params, layer.w, layer.w_len())?, fo, fi).t(),
             };
@@ -930,10 +995,40 @@ fn backward<T: CriticScalar>(
                 }
                 Ok(())
             })?;
+        }
+        if let (true, Some(f), Some(wt)) = (fuse, fused.as_deref_mut(), wt.as_deref_mut()) {
+            let len = layer.w_len();
+            let finite = T::grad_adam_kernel(
+                f.consts,
+                (fo, fi, n),
+                d,
+                a_in,
+                sub_mut(params, layer.w, len)?,
+                sub_mut(f.m, layer.w, len)?,
+                sub_mut(f.v, layer.w, len)?,
+                sub_mut(wt, layer.w, len)?,
+            )
+            .ok_or_else(|| scratch_error(len, n))?;
+            f.done = Some(finite);
+        }
+        if l > 0 {
             std::mem::swap(d_cur, d_next);
         }
     }
     Ok(())
+}
+
+/// An Adam step taken inside [`backward`] on the weights of hidden layer `layer`, which
+/// consumes that layer's weight gradient as it is computed ([`crate::simd::grad_adam_f32`]).
+struct FusedStep<'a, T> {
+    layer: usize,
+    /// `[step_size, inv_sqrt_bc2, b1, b2, 1 − b1, 1 − b2, eps]`.
+    consts: [T; 7],
+    /// Adam's moments (the whole vectors).
+    m: &'a mut [T],
+    v: &'a mut [T],
+    /// `Some(all new weights finite)` once the step has run.
+    done: Option<bool>,
 }
 
 /// The default critic: an MLP with tanh hidden layers and a linear scalar output.
@@ -1105,7 +1200,8 @@ impl<T: CriticScalar> MlpCritic<T> {
         idx: &[usize],
         lanes: usize,
         use_wt: bool,
-    ) -> Result<f64> {
+        step: bool,
+    ) -> Result<(f64, Option<bool>)> {
         let n = idx.len();
         let d = self.obs_dim;
         let Scratch {
@@ -1117,6 +1213,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             grad,
             row_blocks,
             wt,
+            mats,
             ..
         } = &mut self.scratch;
         let xs = sub_mut(x, 0, d * n)?;
@@ -1151,19 +1248,92 @@ impl<T: CriticScalar> MlpCritic<T> {
                 value: loss,
             });
         }
+        let mut wt = if use_wt {
+            Some(wt.get_mut(WT_PAD..).unwrap_or(&mut []))
+        } else {
+            None
+        };
+        if !step {
+            backward(
+                &self.layers,
+                &mut self.params,
+                x,
+                acts,
+                delta,
+                grad,
+                row_blocks,
+                wt,
+                None,
+                n,
+                lanes,
+            )?;
+            return Ok((loss, None));
+        }
+        // The Adam step too (the SIMD pass): the weights of the lowest hidden layer with a
+        // `Wᵀ` copy inside `backward`, as their gradient is computed; the rest after it.
+        let (k, m, v) = self.adam.begin_external(&self.params, grad)?;
+        let consts = [
+            k.step_size,
+            k.inv_sqrt_bc2,
+            k.b1,
+            k.b2,
+            k.one_m_b1,
+            k.one_m_b2,
+            k.eps,
+        ];
+        let first = mats.first().copied();
+        let mut fused = FusedStep {
+            layer: 1,
+            consts,
+            m,
+            v,
+            done: None,
+        };
         backward(
             &self.layers,
-            &self.params,
+            &mut self.params,
             x,
             acts,
             delta,
             grad,
             row_blocks,
-            use_wt.then_some(wt.get(WT_PAD..).unwrap_or(&[])),
+            wt.as_deref_mut(),
+            first.map(|_| &mut fused),
             n,
             lanes,
         )?;
-        Ok(loss)
+        let skip = match (fused.done, first) {
+            (Some(_), Some((offset, rows, cols))) => (offset, offset + rows * cols),
+            _ => (0, 0),
+        };
+        let (mats, wt): (&[_], &mut [T]) = match wt {
+            Some(wt) => (mats, wt),
+            None => (&[], &mut []),
+        };
+        let mut finite = fused.done.unwrap_or(true);
+        let len = self.params.len();
+        for (lo, hi) in [(0, skip.0), (skip.1, len)] {
+            if lo >= hi {
+                continue;
+            }
+            let wt_part = if mats.is_empty() {
+                &mut [][..]
+            } else {
+                wt.get_mut(lo..).unwrap_or(&mut [])
+            };
+            finite &= T::adam_fused(
+                consts,
+                sub_mut(&mut self.params, lo, hi - lo)?,
+                sub(grad, lo, hi - lo)?,
+                sub_mut(fused.m, lo, hi - lo)?,
+                sub_mut(fused.v, lo, hi - lo)?,
+                lo,
+                mats,
+                wt_part,
+            )
+            .ok_or_else(|| scratch_error(hi, len))?;
+        }
+        Ok((loss, Some(finite)))
     }
 }
 
@@ -1281,38 +1451,6 @@ impl<T: CriticScalar> MlpCritic<T> {
         })
     }
 
-    /// The Adam step by the SIMD pass, which refreshes `Wᵀ` too if `use_wt`. A non-finite gradient entry is
-    /// reported after the update (the weights are then not usable either). Returns whether
-    /// every new weight is finite.
-    fn adam_step_fused(&mut self, block: usize, use_wt: bool) -> Result<bool> {
-        let Scratch { grad, wt, mats, .. } = &mut self.scratch;
-        let (k, m, v) = self.adam.begin_external(&self.params, grad)?;
-        let consts = [
-            k.step_size,
-            k.inv_sqrt_bc2,
-            k.b1,
-            k.b2,
-            k.one_m_b1,
-            k.one_m_b2,
-            k.eps,
-        ];
-        let (mats, wt): (&[_], &mut [T]) = match wt.get_mut(WT_PAD..) {
-            Some(wt) if use_wt => (mats, wt),
-            _ => (&[], &mut []),
-        };
-        let finite = T::adam_fused(consts, &mut self.params, grad, m, v, mats, wt)
-            .ok_or_else(|| scratch_error(self.params.len(), grad.len()))?;
-        if !finite && let Some(index) = crate::error::first_non_finite(grad, block) {
-            let value = grad.get(index).map_or(f64::NAN, |g| g.as_f64());
-            return Err(Error::NonFinite {
-                what: "gradient",
-                index,
-                value,
-            });
-        }
-        Ok(finite)
-    }
-
     fn fit_epochs(
         &mut self,
         obs: &[f64],
@@ -1328,7 +1466,7 @@ impl<T: CriticScalar> MlpCritic<T> {
         let block = split_block(self.params.len(), lanes);
         // With the SIMD kernels on one thread: Adam by the SIMD pass (it checks the new weights
         // as it goes) and, for small minibatches, `Wᵀ` copies for the backward pass.
-        let fused = lanes == 1 && T::adam_fused_available();
+        let fused = lanes == 1 && T::adam_fused_available() && !portable_fit_for_tests();
         let use_wt = fused && batch <= WT_MAX_BATCH && self.transpose_all();
         for _ in 0..self.config.epochs {
             // Fisher–Yates.
@@ -1339,13 +1477,28 @@ impl<T: CriticScalar> MlpCritic<T> {
             let mut sum = 0.0;
             let mut count = 0usize;
             for idx in perm.chunks(batch) {
-                let loss = self.minibatch_grad(obs, targets, idx, lanes, use_wt)?;
-                let scan = if fused {
-                    !self.adam_step_fused(block, use_wt)?
-                } else {
-                    self.adam
-                        .step_par(&mut self.params, &self.scratch.grad, block)?;
-                    true
+                let (loss, stepped) =
+                    self.minibatch_grad(obs, targets, idx, lanes, use_wt, fused)?;
+                let scan = match stepped {
+                    // The SIMD step ran; it checks the gradient only through the weights.
+                    Some(finite) => {
+                        let grad = &self.scratch.grad;
+                        if !finite && let Some(index) = crate::error::first_non_finite(grad, block)
+                        {
+                            let value = grad.get(index).map_or(f64::NAN, |g| g.as_f64());
+                            return Err(Error::NonFinite {
+                                what: "gradient",
+                                index,
+                                value,
+                            });
+                        }
+                        !finite
+                    }
+                    None => {
+                        self.adam
+                            .step_par(&mut self.params, &self.scratch.grad, block)?;
+                        true
+                    }
                 };
                 if let Some(index) = scan
                     .then(|| crate::error::first_non_finite(&self.params, block))
@@ -1427,7 +1580,10 @@ mod tests {
         }
         c.ensure_scratch(rows).unwrap();
         let idx: Vec<usize> = (0..rows).collect();
-        let loss = c.minibatch_grad(&obs, &targets, &idx, 1, false).unwrap();
+        let loss = c
+            .minibatch_grad(&obs, &targets, &idx, 1, false, false)
+            .unwrap()
+            .0;
         assert!((loss - loss_of(&mut c, &obs, &targets)).abs() < 1e-14);
         let grad = c.scratch.grad.clone();
         let (h0, h1) = (hidden[0], hidden[1]);
@@ -1573,12 +1729,46 @@ mod tests {
         let mut c = MlpCritic::<f32>::new(5, &cfg, &mut rng(8)).unwrap();
         c.ensure_scratch(20).unwrap();
         let idx: Vec<usize> = (0..20).rev().collect();
-        c.minibatch_grad(&obs, &targets, &idx, 1, false).unwrap();
+        c.minibatch_grad(&obs, &targets, &idx, 1, false, false)
+            .unwrap();
         let want = c.scratch.grad.clone();
         assert!(c.transpose_all());
-        c.minibatch_grad(&obs, &targets, &idx, 1, true).unwrap();
+        c.minibatch_grad(&obs, &targets, &idx, 1, true, false)
+            .unwrap();
         let bits = |x: &[f32]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&want), bits(&c.scratch.grad));
+    }
+
+    /// The fit's SIMD path (Adam fused into the second layer's gradient product, `Wᵀ`
+    /// copies, the SIMD Adam pass) gives the portable path's weights and optimizer state bit
+    /// for bit: minibatches that take every branch (20 rows: fused; 5: too thin to fuse; 100:
+    /// no copies).
+    #[test]
+    fn simd_fit_equals_portable_fit() {
+        if !crate::simd::available() {
+            return;
+        }
+        for minibatches in [64, 256, 13] {
+            let (obs, targets) = data(1283, 11, 21);
+            let cfg = MlpCriticConfig {
+                minibatches,
+                ..MlpCriticConfig::default()
+            };
+            let fit = |portable: bool| {
+                PORTABLE_FIT.with(|c| c.set(portable));
+                let mut c = MlpCritic::<f32>::new(11, &cfg, &mut rng(22)).unwrap();
+                let mut r = rng(23);
+                for _ in 0..2 {
+                    c.fit_on_this_thread(&obs, &targets, &mut r).unwrap();
+                }
+                PORTABLE_FIT.with(|c| c.set(false));
+                c
+            };
+            let (a, b) = (fit(true), fit(false));
+            let bits = |x: &[f32]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.params), bits(&b.params), "L = {minibatches}");
+            assert_eq!(a.adam, b.adam, "L = {minibatches}");
+        }
     }
 
     #[test]
@@ -1588,7 +1778,10 @@ mod tests {
         let mut c = MlpCritic::<f64>::new(2, &small_config(vec![6]), &mut rng(4)).unwrap();
         c.ensure_scratch(4).unwrap();
         let idx = [7, 2, 5, 0];
-        let loss = c.minibatch_grad(&obs, &targets, &idx, 1, false).unwrap();
+        let loss = c
+            .minibatch_grad(&obs, &targets, &idx, 1, false, false)
+            .unwrap()
+            .0;
         let sel_obs: Vec<f64> = idx
             .iter()
             .flat_map(|&i| obs[2 * i..2 * i + 2].to_vec())

@@ -26,7 +26,7 @@
 
 /// Inner-dimension block: partial sums over this many `p` are added to `C` one block at a time
 /// (as `matrixmultiply`'s `sgemm` does with its `kc`).
-const KC: usize = 256;
+pub(crate) const KC: usize = 256;
 
 /// Whether the kernels run: AVX-512 F detected at run time, unless the environment variable
 /// `ZOAC_SIMD` is `0` (read once; for A/B measurements and for checking that a run's numbers
@@ -57,6 +57,34 @@ fn detected() -> bool {
 ///
 /// Returns `false` (and leaves `c` untouched) when the kernel cannot run here or an operand
 /// does not cover its elements; the caller then takes the portable path.
+/// Whether the operands of a product `C = A B` (as [`gemm_f32`] takes them) hold every
+/// element it reads, `C` has room for `m × n`, and no dimension is zero.
+#[allow(clippy::too_many_arguments)]
+fn covers(
+    m: usize,
+    n: usize,
+    k: usize,
+    a: &[f32],
+    lda: usize,
+    b: &[f32],
+    rsb: usize,
+    csb: usize,
+    c_len: usize,
+) -> bool {
+    if m == 0 || n == 0 || k == 0 {
+        return false;
+    }
+    let fits = |len: usize, last: Option<usize>| last.is_some_and(|l| l < len);
+    let a_last = (k - 1).checked_mul(lda).and_then(|x| x.checked_add(m - 1));
+    let b_last = (k - 1)
+        .checked_mul(rsb)
+        .and_then(|x| x.checked_add((n - 1).checked_mul(csb)?));
+    lda >= m
+        && fits(a.len(), a_last)
+        && fits(b.len(), b_last)
+        && m.checked_mul(n).is_some_and(|mn| c_len >= mn)
+}
+
 #[allow(clippy::too_many_arguments)] // a strided product's dimensions and strides
 pub fn gemm_f32(
     c: &mut [f32],
@@ -69,19 +97,7 @@ pub fn gemm_f32(
     rsb: usize,
     csb: usize,
 ) -> bool {
-    if !available() || m == 0 || n == 0 || k == 0 {
-        return false;
-    }
-    let fits = |len: usize, last: Option<usize>| last.is_some_and(|l| l < len);
-    let a_last = (k - 1).checked_mul(lda).and_then(|x| x.checked_add(m - 1));
-    let b_last = (k - 1)
-        .checked_mul(rsb)
-        .and_then(|x| x.checked_add((n - 1).checked_mul(csb)?));
-    if lda < m
-        || !fits(a.len(), a_last)
-        || !fits(b.len(), b_last)
-        || m.checked_mul(n).is_none_or(|mn| c.len() < mn)
-    {
+    if !available() || !covers(m, n, k, a, lda, b, rsb, csb, c.len()) {
         return false;
     }
     #[cfg(target_arch = "x86_64")]
@@ -162,18 +178,22 @@ impl AdamStep {
 /// first: a non-finite gradient entry makes its parameter non-finite (`m` or the ratio
 /// `m / √v` is then NaN or infinite), so it shows in the result, after the update.
 ///
-/// `mats` lists `(offset, rows, cols)` matrices inside `p` (column-major, sorted by offset,
-/// disjoint); the transpose of each (column-major `cols × rows`) is written to the same offset
-/// of `wt`, 16 columns at a time right after their update, while they are still in cache.
+/// The slices are the part of a longer parameter vector that starts at `base`. `mats` lists
+/// `(offset, rows, cols)` matrices of that vector (column-major, sorted by offset, disjoint;
+/// those outside this part are skipped); the transpose of each (column-major `cols × rows`)
+/// is written to the same offset of `wt` (whose element 0 is also at `base`), 16 columns at a
+/// time right after their update, while they are still in cache.
 ///
 /// Returns `None` (nothing touched) when the kernel cannot run here or a length or matrix does
 /// not fit; `Some(true)` when every new parameter is finite.
+#[allow(clippy::too_many_arguments)] // the optimizer's vectors and the transposes
 pub fn adam_f32(
     k: &AdamStep,
     p: &mut [f32],
     g: &[f32],
     m: &mut [f32],
     v: &mut [f32],
+    base: usize,
     mats: &[(usize, usize, usize)],
     wt: &mut [f32],
 ) -> Option<bool> {
@@ -181,10 +201,14 @@ pub fn adam_f32(
     if !available() || g.len() != n || m.len() != n || v.len() != n {
         return None;
     }
-    let mut end = 0;
+    let mut end = base;
+    let top = base.checked_add(n)?;
     for &(offset, rows, cols) in mats {
         let last = offset.checked_add(rows.checked_mul(cols)?)?;
-        if offset < end || last > n || last > wt.len() {
+        if last <= base || offset >= top {
+            continue;
+        }
+        if offset < end || last > top || last - base > wt.len() {
             return None;
         }
         end = last;
@@ -193,11 +217,50 @@ pub fn adam_f32(
     {
         // SAFETY: AVX-512 F is present; the four vectors have the same length and every
         // matrix lies inside them and inside `wt` (checked above).
-        Some(unsafe { x86::adam(k, p, g, m, v, mats, wt) })
+        Some(unsafe { x86::adam(k, p, g, m, v, base, mats, wt) })
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = k;
+        None
+    }
+}
+
+/// The weight gradient `G = δ Aᵀ` of a layer (`δ` column-major `m × k`, the `n × k`
+/// activations `A` column-major, inner dimension `k` at most one block, [`KC`], so every tile
+/// of `G` is final when computed) consumed tile by tile by the Adam step on that layer's
+/// weights: `p` (column-major `m × n`) and its moments `mo`, `vo` are updated with `G` as the
+/// gradient, which is never stored, and each finished 16-column group of the new `p` is
+/// written transposed into `wt` (column-major `n × m`).
+///
+/// Every element gets the same product (the chain of [`gemm_f32`]) and the same update
+/// (as [`adam_f32`]), so the result is bit-identical to computing `G` and then the step.
+/// Returns `None` (nothing touched) when the kernel cannot run here or an operand does not
+/// fit; `Some(true)` when every new parameter is finite.
+#[allow(clippy::too_many_arguments)] // the product's operands and the optimizer's vectors
+pub fn grad_adam_f32(
+    step: &AdamStep,
+    (m, n, k): (usize, usize, usize),
+    delta: &[f32],
+    acts: &[f32],
+    p: &mut [f32],
+    mo: &mut [f32],
+    vo: &mut [f32],
+    wt: &mut [f32],
+) -> Option<bool> {
+    let len = [p.len(), mo.len(), vo.len(), wt.len()].into_iter().min()?;
+    if !available() || k > KC || !covers(m, n, k, delta, m, acts, n, 1, len) {
+        return None;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: AVX-512 F is present, `k ≤ KC`, and every operand covers its elements (the
+        // bounds just checked; see `x86::grad_adam`).
+        Some(unsafe { x86::grad_adam(step, (m, n, k), delta, acts, p, mo, vo, wt) })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (step, p, mo, vo, wt);
         None
     }
 }
@@ -236,7 +299,9 @@ mod x86 {
     ///
     /// # Safety
     /// AVX-512 F must be present; the four vectors have the same length; every matrix of
-    /// `mats` lies inside them and inside `wt`, sorted and disjoint.
+    /// `mats` that overlaps `[base, base + len)` lies inside it and inside `wt` (shifted by
+    /// `base`), sorted and disjoint.
+    #[allow(clippy::too_many_arguments)]
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn adam(
         k: &AdamStep,
@@ -244,6 +309,7 @@ mod x86 {
         g: &[f32],
         m: &mut [f32],
         v: &mut [f32],
+        base: usize,
         mats: &[(usize, usize, usize)],
         wt: &mut [f32],
     ) -> bool {
@@ -260,6 +326,10 @@ mod x86 {
         let wp = wt.as_mut_ptr();
         let mut at = 0;
         for &(offset, rows, cols) in mats {
+            if offset < base || offset >= base + n {
+                continue;
+            }
+            let offset = offset - base;
             // SAFETY: `[at, offset)` and the matrix's elements are inside the vectors, the
             // matrix inside `wt`.
             unsafe {
@@ -496,7 +566,178 @@ mod x86 {
         rsb: usize,
         csb: usize,
     ) {
-        let (cp, ap, bp) = (c.as_mut_ptr(), a.as_ptr(), b.as_ptr());
+        let mut out = Store { c: c.as_mut_ptr() };
+        // SAFETY: forwarded contract.
+        unsafe { product(&mut out, m, n, k, a, lda, b, rsb, csb) };
+    }
+
+    /// See [`super::grad_adam_f32`].
+    ///
+    /// # Safety
+    /// As [`gemm`] with `A = δ` (`lda = m`), `B = actsᵀ` (`rsb = n`, `csb = 1`), `k ≤ KC`, and
+    /// the `m × n` matrices `p`, `mo`, `vo` and `wt` (its transpose) in place of `c`.
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn grad_adam(
+        step: &AdamStep,
+        (m, n, k): (usize, usize, usize),
+        delta: &[f32],
+        acts: &[f32],
+        p: &mut [f32],
+        mo: &mut [f32],
+        vo: &mut [f32],
+        wt: &mut [f32],
+    ) -> bool {
+        let mut out = AdamOut {
+            k: step,
+            p: p.as_mut_ptr(),
+            m: mo.as_mut_ptr(),
+            v: vo.as_mut_ptr(),
+            wt: wt.as_mut_ptr(),
+            rows: m,
+            cols: n,
+            transposed: 0,
+            acc: _mm512_setzero_ps(),
+        };
+        // SAFETY: forwarded contract.
+        unsafe { product(&mut out, m, n, k, delta, m, acts, n, 1) };
+        _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(out.acc, out.acc) == 0
+    }
+
+    /// What a tile does with its finished accumulators.
+    trait Epilogue {
+        /// Takes the tile's accumulators for inner block `kb ..` (`kb = 0`: the first).
+        ///
+        /// # Safety
+        /// The tile's elements are in bounds of the output (see [`gemm`]).
+        unsafe fn tile<const R: usize, const C: usize>(
+            &mut self,
+            t: &Tile,
+            kb: usize,
+            acc: &[[__m512; C]; R],
+        );
+        /// Called when columns `.. j_end` of the output are finished.
+        ///
+        /// # Safety
+        /// As for [`Epilogue::tile`].
+        unsafe fn columns_done(&mut self, _j_end: usize) {}
+    }
+
+    /// The product stored into `C` (later inner blocks added to it).
+    struct Store {
+        c: *mut f32,
+    }
+
+    impl Epilogue for Store {
+        #[inline]
+        #[allow(clippy::needless_range_loop)]
+        unsafe fn tile<const R: usize, const C: usize>(
+            &mut self,
+            t: &Tile,
+            kb: usize,
+            acc: &[[__m512; C]; R],
+        ) {
+            for j in 0..C {
+                for r in 0..R {
+                    // SAFETY: rows `16 r ..` of column `j` of the tile, masked to the rows.
+                    unsafe {
+                        let cp = self.c.add(t.off + j * t.ldc + 16 * r);
+                        let x = if kb == 0 {
+                            acc[r][j]
+                        } else {
+                            _mm512_add_ps(acc[r][j], _mm512_maskz_loadu_ps(t.masks[r], cp))
+                        };
+                        _mm512_mask_storeu_ps(cp, t.masks[r], x);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The product taken as the gradient of an Adam step on `p` (moments `m`, `v`, all laid
+    /// out as the output), with the transposes of finished 16-column groups written to `wt`.
+    struct AdamOut<'a> {
+        k: &'a AdamStep,
+        p: *mut f32,
+        m: *mut f32,
+        v: *mut f32,
+        wt: *mut f32,
+        rows: usize,
+        cols: usize,
+        /// Columns `.. transposed` are in `wt`.
+        transposed: usize,
+        /// Finiteness of the new parameters, as in [`Pass`].
+        acc: __m512,
+    }
+
+    impl Epilogue for AdamOut<'_> {
+        #[inline]
+        #[allow(clippy::needless_range_loop)]
+        unsafe fn tile<const R: usize, const C: usize>(
+            &mut self,
+            t: &Tile,
+            _kb: usize,
+            acc: &[[__m512; C]; R],
+        ) {
+            for j in 0..C {
+                for r in 0..R {
+                    let e = t.off + j * t.ldc + 16 * r;
+                    let mask = t.masks[r];
+                    // SAFETY: rows `16 r ..` of column `j` of the tile, masked to the rows
+                    // (lanes past them compute on zeros and are not stored).
+                    unsafe {
+                        let (pp, mp, vp) = (self.p.add(e), self.m.add(e), self.v.add(e));
+                        let [np, nm, nv] = adam16(
+                            self.k,
+                            _mm512_maskz_loadu_ps(mask, pp),
+                            acc[r][j],
+                            _mm512_maskz_loadu_ps(mask, mp),
+                            _mm512_maskz_loadu_ps(mask, vp),
+                        );
+                        _mm512_mask_storeu_ps(pp, mask, np);
+                        _mm512_mask_storeu_ps(mp, mask, nm);
+                        _mm512_mask_storeu_ps(vp, mask, nv);
+                        self.acc = _mm512_add_ps(self.acc, _mm512_maskz_sub_ps(mask, np, np));
+                    }
+                }
+            }
+        }
+
+        unsafe fn columns_done(&mut self, j_end: usize) {
+            let upto = if j_end >= self.cols {
+                self.cols
+            } else {
+                j_end / 16 * 16
+            };
+            while self.transposed < upto {
+                let nj = 16.min(upto - self.transposed);
+                // SAFETY: columns `transposed .. + nj` are final and in bounds.
+                unsafe {
+                    transpose_cols(self.p, self.rows, self.cols, self.transposed, nj, self.wt)
+                };
+                self.transposed += nj;
+            }
+        }
+    }
+
+    /// The tiled product `A B` handed to `out` tile by tile.
+    ///
+    /// # Safety
+    /// As [`gemm`], with `out` in place of `c`.
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn product<E: Epilogue>(
+        out: &mut E,
+        m: usize,
+        n: usize,
+        k: usize,
+        a: &[f32],
+        lda: usize,
+        b: &[f32],
+        rsb: usize,
+        csb: usize,
+    ) {
+        let (ap, bp) = (a.as_ptr(), b.as_ptr());
         let mut j0 = 0;
         while j0 < n {
             let nr = NR.min(n - j0);
@@ -507,7 +748,7 @@ mod x86 {
                 // SAFETY: as the function's contract; the tile's origin is in bounds.
                 unsafe {
                     let t = Tile {
-                        c: cp.add(i0 + j0 * m),
+                        off: i0 + j0 * m,
                         ldc: m,
                         a: ap.add(i0),
                         lda,
@@ -518,20 +759,23 @@ mod x86 {
                         masks,
                     };
                     if rows > 16 {
-                        dispatch::<2>(&t, nr);
+                        dispatch::<2, E>(&t, nr, out);
                     } else {
-                        dispatch::<1>(&t, nr);
+                        dispatch::<1, E>(&t, nr, out);
                     }
                 }
                 i0 += MR;
             }
             j0 += NR;
+            // SAFETY: columns `.. j0` are finished.
+            unsafe { out.columns_done(j0) };
         }
     }
 
-    /// One tile's operands (pointers to its first element of `C`, `A` and `B`).
+    /// One tile's operands (the element offset of its origin in the output, pointers to its
+    /// first element of `A` and `B`).
     struct Tile {
-        c: *mut f32,
+        off: usize,
         ldc: usize,
         a: *const f32,
         lda: usize,
@@ -544,32 +788,32 @@ mod x86 {
 
     /// Runs the tile kernel for `R` registers of rows and `nr` (1 ..= [`NR`]) columns.
     #[target_feature(enable = "avx512f")]
-    unsafe fn dispatch<const R: usize>(t: &Tile, nr: usize) {
+    unsafe fn dispatch<const R: usize, E: Epilogue>(t: &Tile, nr: usize, out: &mut E) {
         // SAFETY: forwarded contract.
         unsafe {
             match nr {
-                1 => tile::<R, 1>(t),
-                2 => tile::<R, 2>(t),
-                3 => tile::<R, 3>(t),
-                4 => tile::<R, 4>(t),
-                5 => tile::<R, 5>(t),
-                6 => tile::<R, 6>(t),
-                7 => tile::<R, 7>(t),
-                8 => tile::<R, 8>(t),
-                9 => tile::<R, 9>(t),
-                10 => tile::<R, 10>(t),
-                11 => tile::<R, 11>(t),
-                _ => tile::<R, 12>(t),
+                1 => tile::<R, 1, E>(t, out),
+                2 => tile::<R, 2, E>(t, out),
+                3 => tile::<R, 3, E>(t, out),
+                4 => tile::<R, 4, E>(t, out),
+                5 => tile::<R, 5, E>(t, out),
+                6 => tile::<R, 6, E>(t, out),
+                7 => tile::<R, 7, E>(t, out),
+                8 => tile::<R, 8, E>(t, out),
+                9 => tile::<R, 9, E>(t, out),
+                10 => tile::<R, 10, E>(t, out),
+                11 => tile::<R, 11, E>(t, out),
+                _ => tile::<R, 12, E>(t, out),
             }
         }
     }
 
     /// `C(tile) = A(rows) · B(cols)`: `R × C` accumulators, FMA chains over `p` in blocks of
-    /// [`KC`], the first block stored, later ones added to what is stored.
+    /// [`KC`], each block's handed to `out`.
     #[inline]
     #[target_feature(enable = "avx512f")]
     #[allow(clippy::needless_range_loop)] // `acc[r][j]` with `av[r]`: indices read clearer
-    unsafe fn tile<const R: usize, const C: usize>(t: &Tile) {
+    unsafe fn tile<const R: usize, const C: usize, E: Epilogue>(t: &Tile, out: &mut E) {
         let mut kb = 0;
         while kb < t.k {
             let ke = (kb + KC).min(t.k);
@@ -591,20 +835,8 @@ mod x86 {
                     }
                 }
             }
-            for j in 0..C {
-                for r in 0..R {
-                    // SAFETY: rows `16 r ..` of column `j` of the tile, masked to the rows.
-                    unsafe {
-                        let cp = t.c.add(j * t.ldc + 16 * r);
-                        let x = if kb == 0 {
-                            acc[r][j]
-                        } else {
-                            _mm512_add_ps(acc[r][j], _mm512_maskz_loadu_ps(t.masks[r], cp))
-                        };
-                        _mm512_mask_storeu_ps(cp, t.masks[r], x);
-                    }
-                }
-            }
+            // SAFETY: the tile's elements of the output are in bounds.
+            unsafe { out.tile::<R, C>(t, kb, &acc) };
             kb = ke;
         }
     }
@@ -775,7 +1007,7 @@ mod tests {
             portable.step(&mut p1, &g).unwrap();
             let (k, m, v) = fused.begin_external(&p2, &g).unwrap();
             let k = step_of(k);
-            assert_eq!(adam_f32(&k, &mut p2, &g, m, v, &[], &mut []), Some(true));
+            assert_eq!(adam_f32(&k, &mut p2, &g, m, v, 0, &[], &mut []), Some(true));
             let bits = |x: &[f32]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&p1), bits(&p2), "params after step {step}");
             assert_eq!(portable, fused, "moments after step {step}");
@@ -788,13 +1020,13 @@ mod tests {
         let mut p3 = p2.clone();
         let (k, m, v) = portable.begin_external(&p2, &g).unwrap();
         assert_eq!(
-            adam_f32(&step_of(k), &mut p2, &g, m, v, &[], &mut []),
+            adam_f32(&step_of(k), &mut p2, &g, m, v, 0, &[], &mut []),
             Some(true)
         );
         let (k, m, v) = fused.begin_external(&p3, &g).unwrap();
         let mut wt = vec![f32::NAN; n];
         assert_eq!(
-            adam_f32(&step_of(k), &mut p3, &g, m, v, &mats, &mut wt),
+            adam_f32(&step_of(k), &mut p3, &g, m, v, 0, &mats, &mut wt),
             Some(true)
         );
         assert_eq!(portable, fused);
@@ -816,6 +1048,7 @@ mod tests {
                 &g,
                 &mut [0.0; 1],
                 &mut [0.0; 1],
+                0,
                 &[],
                 &mut []
             ),
@@ -829,7 +1062,7 @@ mod tests {
             let k = step_of(k);
             let mut p = p2.clone();
             assert_eq!(
-                adam_f32(&k, &mut p, &g, m, v, &[], &mut []),
+                adam_f32(&k, &mut p, &g, m, v, 0, &[], &mut []),
                 Some(false),
                 "inf at {at}"
             );
@@ -852,11 +1085,94 @@ mod tests {
                 &[0.0; 2],
                 &mut [0.0; 3],
                 &mut [0.0; 3],
+                0,
                 &[],
                 &mut []
             ),
             None
         );
+    }
+
+    /// The gradient product consumed by the Adam step equals the product stored, then the
+    /// step, then the transpose, bit for bit (the critic's `δ Aᵀ` operands and layouts).
+    #[test]
+    fn grad_adam_equals_product_then_step() {
+        if !available() {
+            return;
+        }
+        let k = AdamStep {
+            step_size: 3e-3,
+            inv_sqrt_bc2: 7.3,
+            b1: 0.9,
+            b2: 0.999,
+            one_m_b1: 0.1,
+            one_m_b2: 0.001,
+            eps: 1e-8,
+        };
+        for (t, &(fo, fi, batch)) in [
+            (256, 256, 20),
+            (40, 37, 17),
+            (33, 20, 64),
+            (17, 48, 6),
+            (64, 64, 256),
+        ]
+        .iter()
+        .enumerate()
+        {
+            let seed = 10 * t as u64;
+            let delta = values(fo * batch, seed + 1);
+            let acts = values(fi * batch, seed + 2);
+            let p0 = values(fo * fi, seed + 3);
+            let m0: Vec<f32> = values(fo * fi, seed + 4).iter().map(|x| x * 0.01).collect();
+            let v0: Vec<f32> = values(fo * fi, seed + 5)
+                .iter()
+                .map(|x| x * x * 1e-4)
+                .collect();
+            // Reference: ∂W = δ Aᵀ stored, the Adam pass, the transpose.
+            let mut g = vec![0.0; fo * fi];
+            assert!(gemm_f32(&mut g, fo, fi, batch, &delta, fo, &acts, fi, 1));
+            let (mut p1, mut m1, mut v1) = (p0.clone(), m0.clone(), v0.clone());
+            assert_eq!(
+                adam_f32(&k, &mut p1, &g, &mut m1, &mut v1, 0, &[], &mut []),
+                Some(true)
+            );
+            let mut wt1 = vec![0.0; fo * fi];
+            assert!(transpose_f32(&p1, fo, fi, &mut wt1));
+            let (mut p2, mut m2, mut v2) = (p0.clone(), m0.clone(), v0.clone());
+            let mut wt2 = vec![f32::NAN; fo * fi];
+            let got = grad_adam_f32(
+                &k,
+                (fo, fi, batch),
+                &delta,
+                &acts,
+                &mut p2,
+                &mut m2,
+                &mut v2,
+                &mut wt2,
+            );
+            assert_eq!(got, Some(true), "{fo}×{fi}×{batch}");
+            let bits = |x: &[f32]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&p1), bits(&p2), "params {fo}×{fi}×{batch}");
+            assert_eq!(bits(&m1), bits(&m2), "m {fo}×{fi}×{batch}");
+            assert_eq!(bits(&v1), bits(&v2), "v {fo}×{fi}×{batch}");
+            assert_eq!(bits(&wt1), bits(&wt2), "transpose {fo}×{fi}×{batch}");
+        }
+        // A non-finite gradient shows; more than one inner block is refused.
+        let mut delta = values(16 * 8, 99);
+        delta[3] = f32::INFINITY;
+        let acts = values(16 * 8, 98);
+        let (mut p, mut m, mut v, mut wt) = (
+            vec![0.5; 256],
+            vec![0.0; 256],
+            vec![0.0; 256],
+            vec![0.0; 256],
+        );
+        let mut run = |dims, a: &[f32], b: &[f32]| {
+            grad_adam_f32(&k, dims, a, b, &mut p, &mut m, &mut v, &mut wt)
+        };
+        assert_eq!(run((16, 16, 8), &delta, &acts), Some(false));
+        let long = values(16 * (KC + 1), 97);
+        assert_eq!(run((16, 16, KC + 1), &long, &long), None);
     }
 
     #[test]
