@@ -2142,6 +2142,18 @@ mod tests {
 
     #[test]
     fn diverging_weights_are_reported() {
+        let is_divergence = |err: &Error| {
+            assert!(
+                matches!(
+                    err,
+                    Error::NonFinite {
+                        what: "critic weights" | "critic loss" | "gradient",
+                        ..
+                    }
+                ),
+                "{err:?}"
+            )
+        };
         // A learning rate near f32::MAX overflows the weights within a few steps.
         let cfg = MlpCriticConfig {
             hidden: vec![4],
@@ -2152,16 +2164,18 @@ mod tests {
         };
         let mut c = MlpCritic::<f32>::new(1, &cfg, &mut rng(22)).unwrap();
         let err = c.fit(&[0.5, -0.5], &[1.0, -1.0], &mut rng(23)).unwrap_err();
-        assert!(
-            matches!(
-                err,
-                Error::NonFinite {
-                    what: "critic weights" | "critic loss" | "gradient",
-                    ..
-                }
-            ),
-            "{err:?}"
-        );
+        is_divergence(&err);
+        // Wide enough for every SIMD piece of the fit (the second layer's gradient consumed
+        // by its Adam step, the `Wᵀ` copies) where the CPU has them.
+        let cfg = MlpCriticConfig {
+            hidden: vec![16, 16],
+            minibatches: 2,
+            ..cfg
+        };
+        let (obs, targets) = data(40, 3, 24);
+        let mut c = MlpCritic::<f32>::new(3, &cfg, &mut rng(25)).unwrap();
+        let err = c.fit(&obs, &targets, &mut rng(26)).unwrap_err();
+        is_divergence(&err);
     }
 
     #[test]
