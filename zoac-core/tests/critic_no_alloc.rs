@@ -1,7 +1,7 @@
 //! `MlpCritic::values` and `MlpCritic::fit` must not allocate once their scratch has grown to
-//! the batch size: checked with a counting global allocator (counting on every thread, since
-//! the critic's passes run on the rayon pool; this binary has a single test so nothing else
-//! allocates meanwhile), on a 1-thread and a 2-thread pool.
+//! the batch size: checked with a counting global allocator on a 1-thread and a 2-thread pool.
+//! It counts on the threads that run the critic (the rayon pools' threads and the test's own),
+//! not on the test harness's main thread, which may print or allocate meanwhile.
 //!
 //! The one allocation left is inside `matrixmultiply` (behind nalgebra's `gemm`): it allocates
 //! its packing buffer once per product. The test counts those products exactly, so any
@@ -21,10 +21,21 @@ struct Counting;
 
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations count (set on the pools' threads and the test's).
+    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.with(|c| c.get()) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 // SAFETY: forwards every call to the system allocator; only counts on the side.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -33,7 +44,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -103,6 +114,7 @@ fn check<T: zoac_core::mlp_critic::CriticScalar>(
 fn on_pool(threads: usize, f: impl FnOnce() + Send) {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
+        .start_handler(|_| COUNTED.with(|c| c.set(true)))
         .build()
         .unwrap()
         .install(f);
@@ -110,6 +122,7 @@ fn on_pool(threads: usize, f: impl FnOnce() + Send) {
 
 #[test]
 fn fit_and_values_do_not_allocate_after_warm_up() {
+    COUNTED.with(|c| c.set(true));
     // Whether the critic's AVX-512 kernel runs here.
     let k = zoac_core::simd::available();
     on_pool(1, || {

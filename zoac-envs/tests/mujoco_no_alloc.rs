@@ -1,28 +1,43 @@
 //! `Env::step` of every MuJoCo task allocates nothing on the Rust heap (MuJoCo's own arena is
-//! allocated once with the `MjData`).
+//! allocated once with the `MjData`). The counter is per thread: only the stepping thread's
+//! allocations count, not the test harness's own (its main thread may print or allocate while
+//! the test runs; that made a fresh-clone run fail once with 4 allocations).
 #![cfg(feature = "mujoco")]
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static COUNT: AtomicUsize = AtomicUsize::new(0);
-static ON: AtomicBool = AtomicBool::new(false);
+
+thread_local! {
+    /// Allocations by this thread while `ON`.
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+    static ON: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if ON.with(Cell::get) {
+        COUNT.with(|c| c.set(c.get() + 1));
+    }
+}
 
 // SAFETY: forwards to the system allocator; only counts.
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ON.load(Ordering::Relaxed) {
-            COUNT.fetch_add(1, Ordering::Relaxed);
-        }
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         // SAFETY: same contract as the caller's.
         unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(p, l, new_size) }
     }
 }
 
@@ -38,18 +53,18 @@ fn step_does_not_allocate() {
         let act = vec![0.1; env.act_dim()];
         env.reset(Some(0), &mut obs).unwrap();
         env.step(&act, &mut obs).unwrap();
-        COUNT.store(0, Ordering::SeqCst);
-        ON.store(true, Ordering::SeqCst);
+        COUNT.with(|c| c.set(0));
+        ON.with(|c| c.set(true));
         for _ in 0..50 {
             std::hint::black_box(env.step(&act, &mut obs).unwrap());
         }
-        ON.store(false, Ordering::SeqCst);
-        assert_eq!(COUNT.load(Ordering::SeqCst), 0, "{id}: step allocated");
+        ON.with(|c| c.set(false));
+        assert_eq!(COUNT.with(Cell::get), 0, "{id}: step allocated");
     }
     // The counter works: an allocation while counting is seen.
-    ON.store(true, Ordering::SeqCst);
+    ON.with(|c| c.set(true));
     let v = std::hint::black_box(vec![0u8; 64]);
-    ON.store(false, Ordering::SeqCst);
+    ON.with(|c| c.set(false));
     drop(v);
-    assert!(COUNT.load(Ordering::SeqCst) > 0);
+    assert!(COUNT.with(Cell::get) > 0);
 }
