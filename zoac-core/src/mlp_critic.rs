@@ -121,7 +121,13 @@ pub fn fast_tanh_f32(x: f32) -> f32 {
     t.copysign(x)
 }
 
+// `Sealed` cannot be named outside the crate, so the crate-private `AdamKernel` in its
+// methods is never reachable from outside either.
+#[allow(private_interfaces)]
 mod sealed {
+    use crate::optim::AdamKernel;
+    use crate::simd::AdamStep;
+
     /// Only `f32` and `f64`.
     pub trait Sealed: Sized {
         /// `c = a · b` by [`crate::simd::gemm_f32`] (bit-identical to `matrixmultiply`) when
@@ -147,11 +153,11 @@ mod sealed {
             false
         }
 
-        /// [`crate::simd::grad_adam_f32`] with the step constants as in [`Sealed::adam_fused`];
-        /// `None` (nothing done) where it cannot run.
+        /// [`crate::simd::grad_adam_f32`] with the step's constants `k`; `None` (nothing done)
+        /// where it cannot run.
         #[allow(clippy::too_many_arguments)]
         fn grad_adam_kernel(
-            _k: [Self; 7],
+            _k: &AdamKernel<Self>,
             _dims: (usize, usize, usize),
             _delta: &[Self],
             _acts: &[Self],
@@ -168,11 +174,11 @@ mod sealed {
             false
         }
 
-        /// [`crate::simd::adam_f32`] with the step constants `[step_size, inv_sqrt_bc2, b1, b2,
-        /// 1 − b1, 1 − b2, eps]`; `None` (nothing done) where it cannot run.
+        /// [`crate::simd::adam_f32`] with the step's constants `k`; `None` (nothing done) where
+        /// it cannot run.
         #[allow(clippy::too_many_arguments)]
         fn adam_fused(
-            _k: [Self; 7],
+            _k: &AdamKernel<Self>,
             _p: &mut [Self],
             _g: &[Self],
             _m: &mut [Self],
@@ -210,7 +216,7 @@ mod sealed {
 
         #[allow(clippy::too_many_arguments)]
         fn grad_adam_kernel(
-            k: [f32; 7],
+            k: &AdamKernel<f32>,
             dims: (usize, usize, usize),
             delta: &[f32],
             acts: &[f32],
@@ -219,12 +225,12 @@ mod sealed {
             vo: &mut [f32],
             wt: &mut [f32],
         ) -> Option<bool> {
-            crate::simd::grad_adam_f32(&step(k), dims, delta, acts, p, mo, vo, wt)
+            crate::simd::grad_adam_f32(&AdamStep::of(k), dims, delta, acts, p, mo, vo, wt)
         }
 
         #[allow(clippy::too_many_arguments)]
         fn adam_fused(
-            k: [f32; 7],
+            k: &AdamKernel<f32>,
             p: &mut [f32],
             g: &[f32],
             m: &mut [f32],
@@ -233,24 +239,10 @@ mod sealed {
             mats: &[(usize, usize, usize)],
             wt: &mut [f32],
         ) -> Option<bool> {
-            crate::simd::adam_f32(&step(k), p, g, m, v, base, mats, wt)
+            crate::simd::adam_f32(&AdamStep::of(k), p, g, m, v, base, mats, wt)
         }
     }
     impl Sealed for f64 {}
-
-    /// The step constants `[step_size, inv_sqrt_bc2, b1, b2, 1 − b1, 1 − b2, eps]`.
-    fn step(k: [f32; 7]) -> crate::simd::AdamStep {
-        let [step_size, inv_sqrt_bc2, b1, b2, one_m_b1, one_m_b2, eps] = k;
-        crate::simd::AdamStep {
-            step_size,
-            inv_sqrt_bc2,
-            b1,
-            b2,
-            one_m_b1,
-            one_m_b2,
-            eps,
-        }
-    }
 }
 
 impl CriticScalar for f32 {
@@ -923,7 +915,7 @@ fn backward<T: CriticScalar>(
         // This layer's ∂W goes straight into its Adam step (after Wᵀ δ, which reads the old
         // weights' copy) when that is asked for and bit-identical: a product the kernel takes
         // (no dimension ≤ SMALL_DIM) with one inner block.
-        let fuse = fused.as_ref().is_some_and(|f| f.layer == l)
+        let fuse = fused.as_ref().is_some_and(|f| f.offset == layer.w)
             && wt.is_some()
             && fo > SMALL_DIM
             && fi > SMALL_DIM
@@ -999,7 +991,7 @@ fn backward<T: CriticScalar>(
         if let (true, Some(f), Some(wt)) = (fuse, fused.as_deref_mut(), wt.as_deref_mut()) {
             let len = layer.w_len();
             let finite = T::grad_adam_kernel(
-                f.consts,
+                &f.consts,
                 (fo, fi, n),
                 d,
                 a_in,
@@ -1018,12 +1010,13 @@ fn backward<T: CriticScalar>(
     Ok(())
 }
 
-/// An Adam step taken inside [`backward`] on the weights of hidden layer `layer`, which
+/// An Adam step taken inside [`backward`] on the weights of the hidden layer at `offset`, which
 /// consumes that layer's weight gradient as it is computed ([`crate::simd::grad_adam_f32`]).
 struct FusedStep<'a, T> {
-    layer: usize,
-    /// `[step_size, inv_sqrt_bc2, b1, b2, 1 − b1, 1 − b2, eps]`.
-    consts: [T; 7],
+    /// Where that layer's weights start in the parameters.
+    offset: usize,
+    /// The step's constants.
+    consts: crate::optim::AdamKernel<T>,
     /// Adam's moments (the whole vectors).
     m: &'a mut [T],
     v: &'a mut [T],
@@ -1271,19 +1264,10 @@ impl<T: CriticScalar> MlpCritic<T> {
         }
         // The Adam step too (the SIMD pass): the weights of the lowest hidden layer with a
         // `Wᵀ` copy inside `backward`, as their gradient is computed; the rest after it.
-        let (k, m, v) = self.adam.begin_external(&self.params, grad)?;
-        let consts = [
-            k.step_size,
-            k.inv_sqrt_bc2,
-            k.b1,
-            k.b2,
-            k.one_m_b1,
-            k.one_m_b2,
-            k.eps,
-        ];
+        let (consts, m, v) = self.adam.begin_external(&self.params, grad)?;
         let first = mats.first().copied();
         let mut fused = FusedStep {
-            layer: 1,
+            offset: first.map_or(usize::MAX, |(offset, _, _)| offset),
             consts,
             m,
             v,
@@ -1316,20 +1300,15 @@ impl<T: CriticScalar> MlpCritic<T> {
             if lo >= hi {
                 continue;
             }
-            let wt_part = if mats.is_empty() {
-                &mut [][..]
-            } else {
-                wt.get_mut(lo..).unwrap_or(&mut [])
-            };
             finite &= T::adam_fused(
-                consts,
+                &consts,
                 sub_mut(&mut self.params, lo, hi - lo)?,
                 sub(grad, lo, hi - lo)?,
                 sub_mut(fused.m, lo, hi - lo)?,
                 sub_mut(fused.v, lo, hi - lo)?,
                 lo,
                 mats,
-                wt_part,
+                wt.get_mut(lo..).unwrap_or(&mut []),
             )
             .ok_or_else(|| scratch_error(hi, len))?;
         }
@@ -1485,12 +1464,7 @@ impl<T: CriticScalar> MlpCritic<T> {
                         let grad = &self.scratch.grad;
                         if !finite && let Some(index) = crate::error::first_non_finite(grad, block)
                         {
-                            let value = grad.get(index).map_or(f64::NAN, |g| g.as_f64());
-                            return Err(Error::NonFinite {
-                                what: "gradient",
-                                index,
-                                value,
-                            });
+                            return Err(crate::optim::non_finite_grad(grad, index));
                         }
                         !finite
                     }

@@ -280,7 +280,7 @@ fn check_finite_grad<T: Float>(grad: &[T]) -> Result<()> {
 }
 
 /// The error for the non-finite gradient entry at `index`.
-fn non_finite_grad<T: Float>(grad: &[T], index: usize) -> Error {
+pub(crate) fn non_finite_grad<T: Float>(grad: &[T], index: usize) -> Error {
     Error::NonFinite {
         what: "gradient",
         index,

@@ -6,7 +6,7 @@
 //!
 //! [`gemm_f32`] is a matrix product `C = A B` in which every element is the fused
 //! multiply-add chain `c = fma(a_ip, b_pj, c)` over `p` in order, from zero, in blocks of
-//! [`KC`] whose partial sums are added to `C` in turn. That is exactly what `matrixmultiply`'s
+//! 256 (`KC`) whose partial sums are added to `C` in turn. That is exactly what `matrixmultiply`'s
 //! AVX-512 `sgemm` kernel (which nalgebra's `gemm` runs here) computes; the tests compare the
 //! two on every shape the critic uses. Unlike `matrixmultiply` it reads `A` in place instead
 //! of packing it first. `A` must have unit row stride (column-major, as the critic's weights
@@ -161,6 +161,19 @@ pub struct AdamStep {
 }
 
 impl AdamStep {
+    /// The constants of an `optim::Adam` step.
+    pub(crate) fn of(k: &crate::optim::AdamKernel<f32>) -> Self {
+        AdamStep {
+            step_size: k.step_size,
+            inv_sqrt_bc2: k.inv_sqrt_bc2,
+            b1: k.b1,
+            b2: k.b2,
+            one_m_b1: k.one_m_b1,
+            one_m_b2: k.one_m_b2,
+            eps: k.eps,
+        }
+    }
+
     /// One element, in the order of `optim`'s portable update (`f32` arithmetic, no fusing).
     #[inline(always)]
     fn scalar(&self, p: &mut f32, g: f32, m: &mut f32, v: &mut f32) {
@@ -227,7 +240,7 @@ pub fn adam_f32(
 }
 
 /// The weight gradient `G = δ Aᵀ` of a layer (`δ` column-major `m × k`, the `n × k`
-/// activations `A` column-major, inner dimension `k` at most one block, [`KC`], so every tile
+/// activations `A` column-major, inner dimension `k` at most one block (256, `KC`), so every tile
 /// of `G` is final when computed) consumed tile by tile by the Adam step on that layer's
 /// weights: `p` (column-major `m × n`) and its moments `mo`, `vo` are updated with `G` as the
 /// gradient, which is never stored, and each finished 16-column group of the new `p` is
@@ -985,15 +998,7 @@ mod tests {
         if !available() {
             return;
         }
-        let step_of = |k: crate::optim::AdamKernel<f32>| AdamStep {
-            step_size: k.step_size,
-            inv_sqrt_bc2: k.inv_sqrt_bc2,
-            b1: k.b1,
-            b2: k.b2,
-            one_m_b1: k.one_m_b1,
-            one_m_b2: k.one_m_b2,
-            eps: k.eps,
-        };
+        let step_of = |k: crate::optim::AdamKernel<f32>| AdamStep::of(&k);
         let n = 32 * 80 + 21;
         let cfg = AdamConfig::with_lr(3e-4);
         let (mut portable, mut fused) = (
