@@ -66,6 +66,16 @@ pub struct WorkerState {
     pub policy_state: Vec<f64>,
 }
 
+/// A rollout in progress: its random streams and how far it has come.
+struct Cursor {
+    rng: ZRng,
+    act_rng: ZRng,
+    act_noise: Option<Normal<f64>>,
+    noise_index: usize,
+    next: usize,
+    total: usize,
+}
+
 pub(crate) struct Worker<E, P> {
     pub id: usize,
     pub env: E,
@@ -98,6 +108,8 @@ pub(crate) struct Worker<E, P> {
     pub segments: Vec<Segment>,
     /// Undiscounted, unshifted returns of the episodes completed this iteration.
     pub completed: Vec<f64>,
+    /// Where this iteration's rollout stands, so it can run in parts (see [`Worker::advance`]).
+    cursor: Cursor,
     /// Critic values per row of `obs` (filled by the engine).
     pub values: Vec<f64>,
     /// Scratch: next-state values, residuals, targets per step.
@@ -135,6 +147,14 @@ impl<E: Env, P: Policy> Worker<E, P> {
             next_values: Vec::new(),
             deltas: Vec::new(),
             targets: Vec::new(),
+            cursor: Cursor {
+                rng: rng_for(0, Stream::Perturbation, 0, id as u64, 0),
+                act_rng: rng_for(0, Stream::ActionNoise, 0, id as u64, 0),
+                act_noise: None,
+                noise_index: 0,
+                next: 0,
+                total: 0,
+            },
         }
     }
 
@@ -162,8 +182,9 @@ impl<E: Env, P: Policy> Worker<E, P> {
         Ok(())
     }
 
-    /// Runs `segments` perturbations. Buffers are cleared first.
-    pub fn rollout(&mut self, ctx: &RolloutCtx<'_>, segments: usize) -> Result<()> {
+    /// Starts a rollout of `segments` perturbations: clears the buffers and seeds the
+    /// worker's streams from (seed, iteration, worker). [`Worker::advance`] runs it.
+    pub fn begin(&mut self, ctx: &RolloutCtx<'_>, segments: usize) -> Result<()> {
         self.obs.clear();
         self.rewards.clear();
         self.terminated.clear();
@@ -173,21 +194,6 @@ impl<E: Env, P: Policy> Worker<E, P> {
         self.completed.clear();
         self.boot_rows.clear();
         self.tail_boot = false;
-        let d = self.theta_buf.len();
-        let mut rng: ZRng = rng_for(
-            ctx.seed,
-            Stream::Perturbation,
-            ctx.iteration,
-            self.id as u64,
-            0,
-        );
-        let mut act_rng: ZRng = rng_for(
-            ctx.seed,
-            Stream::ActionNoise,
-            ctx.iteration,
-            self.id as u64,
-            0,
-        );
         let act_noise = if ctx.action_noise > 0.0 {
             Some(Normal::new(0.0, ctx.action_noise).map_err(|_| {
                 Error::invalid("action_noise", ctx.action_noise, "must be finite and >= 0")
@@ -195,22 +201,57 @@ impl<E: Env, P: Policy> Worker<E, P> {
         } else {
             None
         };
+        self.cursor = Cursor {
+            rng: rng_for(
+                ctx.seed,
+                Stream::Perturbation,
+                ctx.iteration,
+                self.id as u64,
+                0,
+            ),
+            act_rng: rng_for(
+                ctx.seed,
+                Stream::ActionNoise,
+                ctx.iteration,
+                self.id as u64,
+                0,
+            ),
+            act_noise,
+            noise_index: 0,
+            next: 0,
+            total: segments,
+        };
         if ctx.restart {
             // The running episode (cut off at the end of the previous rollout, where it
             // bootstrapped) is dropped, not counted as completed.
             self.needs_reset = true;
         }
-        let mut noise_index = 0usize;
-        for j in 0..segments {
+        Ok(())
+    }
+
+    /// Runs up to `max_segments` more perturbations of the rollout [`Worker::begin`] started;
+    /// `true` when it is complete (its bootstrap rows then follow the step rows in `obs`).
+    /// Running a rollout in parts, on any threads, gives what running it at once gives: the
+    /// worker carries its streams and its episode from part to part.
+    pub fn advance(&mut self, ctx: &RolloutCtx<'_>, max_segments: usize) -> Result<bool> {
+        let d = self.theta_buf.len();
+        let stop = self
+            .cursor
+            .total
+            .min(self.cursor.next.saturating_add(max_segments));
+        while self.cursor.next < stop {
+            let j = self.cursor.next;
+            self.cursor.next += 1;
             if self.needs_reset {
                 self.reset_episode(ctx.seed)?;
             }
             let sign = if ctx.antithetic && j % 2 == 1 {
                 -1.0
             } else {
-                noise_index = ctx.noise.sample_index(d, &mut rng);
+                self.cursor.noise_index = ctx.noise.sample_index(d, &mut self.cursor.rng);
                 1.0
             };
+            let noise_index = self.cursor.noise_index;
             let eps = ctx.noise.slice(noise_index, d)?;
             let s = sign * ctx.sigma;
             for ((t, &th), &e) in self.theta_buf.iter_mut().zip(ctx.theta).zip(eps) {
@@ -229,9 +270,9 @@ impl<E: Env, P: Policy> Worker<E, P> {
                 }
                 self.policy.act(&self.norm, &mut self.action)?;
                 check_finite("action", &self.action)?;
-                if let Some(dist) = &act_noise {
+                if let Some(dist) = &self.cursor.act_noise {
                     for a in self.action.iter_mut() {
-                        *a += dist.sample(&mut act_rng);
+                        *a += dist.sample(&mut self.cursor.act_rng);
                     }
                 }
                 let st = self.env.step(&self.action, &mut self.raw)?;
@@ -269,6 +310,9 @@ impl<E: Env, P: Policy> Worker<E, P> {
                 end: self.rewards.len(),
             });
         }
+        if self.cursor.next < self.cursor.total {
+            return Ok(false);
+        }
         if ctx.store_obs {
             if !self.needs_reset {
                 ctx.normalizer.normalize(&self.raw, &mut self.norm)?;
@@ -277,7 +321,7 @@ impl<E: Env, P: Policy> Worker<E, P> {
             }
             self.obs.extend_from_slice(&self.boot_rows);
         }
-        Ok(())
+        Ok(true)
     }
 
     pub fn state(&self) -> WorkerState {

@@ -44,6 +44,7 @@ use crate::seed::{Stream, ZRng, derive_seed, rng_for};
 use rayon::prelude::*;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
 use std::ops::Range;
 use std::path::Path;
 use std::sync::Arc;
@@ -1121,15 +1122,57 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         })
     }
 
+    /// All workers' rollouts, `per_worker(id)` segments each, on the current rayon pool.
+    ///
+    /// On several threads the rollouts run one segment at a time, round robin: a worker waits
+    /// in a queue, a thread takes the first, runs its next segment and puts it back at the
+    /// end. So every worker's rollout advances at about the same pace, and a thread that joins
+    /// late (the one fitting the critic beside the rollouts) shares what is left of all of
+    /// them instead of taking whole workers: with 4 Hopper workers and a fit about a worker's
+    /// rollout long, taking whole workers left one thread with three of them while the other
+    /// fitted and ran one. A worker carries its own streams and episode from segment to
+    /// segment, so which thread runs which segment does not change the result.
     fn rollouts(
         workers: &mut [Worker<F::Env, P>],
         ctx: &RolloutCtx<'_>,
         per_worker: &(dyn Fn(usize) -> usize + Sync),
     ) -> Result<()> {
-        workers.par_iter_mut().try_for_each(|w| {
-            let count = per_worker(w.id);
-            w.rollout(ctx, count)
-        })
+        for w in workers.iter_mut() {
+            w.begin(ctx, per_worker(w.id))?;
+        }
+        let lanes = rayon::current_num_threads().min(workers.len());
+        if lanes <= 1 {
+            return workers
+                .iter_mut()
+                .try_for_each(|w| w.advance(ctx, usize::MAX).map(|_| ()));
+        }
+        let queue = std::sync::Mutex::new(workers.iter_mut().collect::<VecDeque<_>>());
+        let take = || queue.lock().unwrap_or_else(|p| p.into_inner()).pop_front();
+        let failed = AtomicBool::new(false);
+        let first_error = std::sync::Mutex::new(None::<(usize, Error)>);
+        (0..lanes).into_par_iter().for_each(|_| {
+            while let Some(w) = take() {
+                if failed.load(Ordering::Relaxed) {
+                    break;
+                }
+                match w.advance(ctx, 1) {
+                    Ok(true) => {}
+                    Ok(false) => queue.lock().unwrap_or_else(|p| p.into_inner()).push_back(w),
+                    Err(e) => {
+                        failed.store(true, Ordering::Relaxed);
+                        let mut first = first_error.lock().unwrap_or_else(|p| p.into_inner());
+                        // The lowest worker's error, whichever thread saw it first.
+                        if first.as_ref().is_none_or(|(id, _)| w.id < *id) {
+                            *first = Some((w.id, e));
+                        }
+                    }
+                }
+            }
+        });
+        match first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            Some((_, e)) => Err(e),
+            None => Ok(()),
+        }
     }
 
     fn iterate_zoac(&mut self, z: &crate::config::ZoacConfig) -> Result<(f64, Option<f64>)> {
@@ -1155,7 +1198,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         // The critic fit on the previous iteration's data (deferred so a checkpoint can hold
         // it, see `pending_fit`) and this iteration's rollouts do not depend on each other, so
         // on a pool of several threads they run side by side (`rayon::join`): this thread fits
-        // on its own, the others take workers, and this one joins them when the fit is done.
+        // on its own, the others run the workers' segments round robin, and this one joins
+        // them when the fit is done (`rollouts`).
         // Measured against fitting first (data-parallel over the pool) and then rolling out,
         // on 2 threads: HalfCheetah linear and Hopper neural ran 10-30 % faster, Hopper with
         // minibatches of 20 30 % faster, Hopper with minibatches of 320 3-6 % slower
