@@ -339,4 +339,25 @@ fn main() {
         t.best * 1e6,
         t.cpu * 1e6
     );
+    // What an exact Adam step cannot go below: its square root, `+ ε` and division per weight
+    // (IEEE-exact, so no reciprocal estimates), nothing else, vectorized by the compiler. Over
+    // the same weights (L2-resident, as in the fit) and over 4096 of them (L1-resident).
+    let v: Vec<f32> = grad.iter().map(|g| g * g + 1e-6).collect();
+    for (label, len) in [("all", dim), ("4096 (L1)", 4096)] {
+        let (m, v) = (&grad[..len], &v[..len]);
+        let mut q = vec![0.0f32; len];
+        let t = time(9, || {
+            for ((q, &m), &v) in q.iter_mut().zip(m).zip(v) {
+                *q = m / (v.sqrt() + 1e-8);
+            }
+            black_box(&q);
+        });
+        println!(
+            "sqrt + ε + div alone, {label:<9} {:>8.3} {:>8.3} {:>8.3} ns/weight ({:.1} µs for {dim})",
+            t.median * 1e9 / len as f64,
+            t.best * 1e9 / len as f64,
+            t.cpu * 1e9 / len as f64,
+            t.best * 1e6 * dim as f64 / len as f64
+        );
+    }
 }
