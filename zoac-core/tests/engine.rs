@@ -44,7 +44,20 @@ fn with_one_minibatch(mut c: TrainConfig) -> TrainConfig {
 
 #[test]
 fn bit_identical_on_1_2_and_8_threads() {
-    for c in [zoac_config(11), with_one_minibatch(zoac_config(11))] {
+    // On several threads the rollouts run a segment at a time, round robin over the workers:
+    // antithetic pairs split between two parts and the action-noise stream carried across
+    // parts, and ES's episode-long segments, must give what one thread gives.
+    let mut paired = zoac_config(11);
+    if let Algorithm::Zoac(z) = &mut paired.algorithm {
+        z.antithetic = true;
+        z.action_noise = 0.05;
+    }
+    for c in [
+        zoac_config(11),
+        with_one_minibatch(zoac_config(11)),
+        paired,
+        es_config(11, 0.005),
+    ] {
         bit_identical_for(&c);
     }
 }
