@@ -76,6 +76,27 @@ struct Cursor {
     total: usize,
 }
 
+impl Cursor {
+    /// The start of worker `id`'s rollout of `total` segments in `iteration`.
+    fn start(
+        seed: u64,
+        iteration: u64,
+        id: usize,
+        act_noise: Option<Normal<f64>>,
+        total: usize,
+    ) -> Self {
+        let id = id as u64;
+        Cursor {
+            rng: rng_for(seed, Stream::Perturbation, iteration, id, 0),
+            act_rng: rng_for(seed, Stream::ActionNoise, iteration, id, 0),
+            act_noise,
+            noise_index: 0,
+            next: 0,
+            total,
+        }
+    }
+}
+
 pub(crate) struct Worker<E, P> {
     pub id: usize,
     pub env: E,
@@ -147,14 +168,7 @@ impl<E: Env, P: Policy> Worker<E, P> {
             next_values: Vec::new(),
             deltas: Vec::new(),
             targets: Vec::new(),
-            cursor: Cursor {
-                rng: rng_for(0, Stream::Perturbation, 0, id as u64, 0),
-                act_rng: rng_for(0, Stream::ActionNoise, 0, id as u64, 0),
-                act_noise: None,
-                noise_index: 0,
-                next: 0,
-                total: 0,
-            },
+            cursor: Cursor::start(0, 0, id, None, 0),
         }
     }
 
@@ -201,26 +215,7 @@ impl<E: Env, P: Policy> Worker<E, P> {
         } else {
             None
         };
-        self.cursor = Cursor {
-            rng: rng_for(
-                ctx.seed,
-                Stream::Perturbation,
-                ctx.iteration,
-                self.id as u64,
-                0,
-            ),
-            act_rng: rng_for(
-                ctx.seed,
-                Stream::ActionNoise,
-                ctx.iteration,
-                self.id as u64,
-                0,
-            ),
-            act_noise,
-            noise_index: 0,
-            next: 0,
-            total: segments,
-        };
+        self.cursor = Cursor::start(ctx.seed, ctx.iteration, self.id, act_noise, segments);
         if ctx.restart {
             // The running episode (cut off at the end of the previous rollout, where it
             // bootstrapped) is dropped, not counted as completed.

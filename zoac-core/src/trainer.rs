@@ -51,6 +51,12 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+/// A mutex's contents; a panic while another thread held it does not make them unusable here
+/// (the queue and the error slot are consistent between statements).
+fn locked<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// What one iteration reports to observers.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IterReport {
@@ -1146,8 +1152,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 .iter_mut()
                 .try_for_each(|w| w.advance(ctx, usize::MAX).map(|_| ()));
         }
+        // One small allocation per iteration (n references), none per step.
         let queue = std::sync::Mutex::new(workers.iter_mut().collect::<VecDeque<_>>());
-        let take = || queue.lock().unwrap_or_else(|p| p.into_inner()).pop_front();
+        let take = || locked(&queue).pop_front();
         let failed = AtomicBool::new(false);
         let first_error = std::sync::Mutex::new(None::<(usize, Error)>);
         (0..lanes).into_par_iter().for_each(|_| {
@@ -1157,10 +1164,10 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 }
                 match w.advance(ctx, 1) {
                     Ok(true) => {}
-                    Ok(false) => queue.lock().unwrap_or_else(|p| p.into_inner()).push_back(w),
+                    Ok(false) => locked(&queue).push_back(w),
                     Err(e) => {
                         failed.store(true, Ordering::Relaxed);
-                        let mut first = first_error.lock().unwrap_or_else(|p| p.into_inner());
+                        let mut first = locked(&first_error);
                         // The lowest worker's error, whichever thread saw it first.
                         if first.as_ref().is_none_or(|(id, _)| w.id < *id) {
                             *first = Some((w.id, e));
