@@ -320,6 +320,38 @@ fn main() {
         &xs,
         zoac_core::mlp_critic::fast_tanh_f32,
     );
+    // The forward pass's `tanh(z + b)` over 320 columns of 256: the portable loop (as the
+    // critic runs it without AVX-512) and the AVX-512 kernel (bit-identical, tested).
+    let bias: Vec<f32> = (0..256).map(|i| (i as f32 / 256.0 - 0.5) * 0.2).collect();
+    for kernel in [false, true] {
+        if kernel && !zoac_core::simd::available() {
+            continue;
+        }
+        let mut z = xs.clone();
+        let t = time(9, || {
+            z.copy_from_slice(&xs);
+            if !kernel || !zoac_core::simd::bias_tanh_f32(&mut z, &bias) {
+                for col in z.chunks_exact_mut(256) {
+                    for (x, &b) in col.iter_mut().zip(&bias) {
+                        *x = zoac_core::mlp_critic::fast_tanh_f32(*x + b);
+                    }
+                }
+            }
+            black_box(&z);
+        });
+        let n = xs.len() as f64;
+        println!(
+            "{:<26} {:>8.2} {:>8.2} {:>8.2} ns/element (copy included)",
+            if kernel {
+                "bias + tanh, AVX-512"
+            } else {
+                "bias + tanh, portable loop"
+            },
+            t.median * 1e9 / n,
+            t.best * 1e9 / n,
+            t.cpu * 1e9 / n
+        );
+    }
     let xd: Vec<f64> = xs.iter().map(|&x| f64::from(x)).collect();
     bench_elementwise("f64 libm tanh (critic f64)", &xd, f64::tanh);
     // One Adam step over the critic's weights (11 → 256 → 256 → 1).

@@ -169,6 +169,12 @@ mod sealed {
             None
         }
 
+        /// `z := tanh(z + b)` per column by [`crate::simd::bias_tanh_f32`] when it can run;
+        /// `false` (nothing done) otherwise.
+        fn bias_tanh_kernel(_z: &mut [Self], _b: &[Self]) -> bool {
+            false
+        }
+
         /// Whether [`Sealed::adam_fused`] runs here.
         fn adam_fused_available() -> bool {
             false
@@ -212,6 +218,10 @@ mod sealed {
 
         fn adam_fused_available() -> bool {
             crate::simd::available()
+        }
+
+        fn bias_tanh_kernel(z: &mut [f32], b: &[f32]) -> bool {
+            crate::simd::bias_tanh_f32(z, b)
         }
 
         #[allow(clippy::too_many_arguments)]
@@ -800,9 +810,11 @@ fn forward<T: CriticScalar>(
                 Op::col_major(w, fo, fi),
                 Op::col_major(sub(a_in, c0 * fi, nb * fi)?, fi, nb),
             )?;
-            for col in part.chunks_exact_mut(fo) {
-                for (z, &bi) in col.iter_mut().zip(b) {
-                    *z = (*z + bi).tanh_act();
+            if !T::bias_tanh_kernel(part, b) {
+                for col in part.chunks_exact_mut(fo) {
+                    for (z, &bi) in col.iter_mut().zip(b) {
+                        *z = (*z + bi).tanh_act();
+                    }
                 }
             }
             Ok(())

@@ -1,5 +1,5 @@
-//! AVX-512 kernels for the `f32` critic (a matrix product, a transpose, an Adam step), chosen
-//! at run time.
+//! AVX-512 kernels for the `f32` critic (a matrix product, a transpose, an Adam step, the
+//! hidden layers' bias + tanh), chosen at run time.
 //!
 //! It computes **bit for bit** what the portable path it stands in for computes, so a run gives
 //! the same numbers with or without it (on a CPU without AVX-512 the portable path runs):
@@ -18,7 +18,8 @@
 //! `Wᵀ δ` also reads a column-major `A` (the critic keeps such copies for small minibatches),
 //! and [`adam_f32`] is the critic's Adam step with the portable update's exact arithmetic
 //! that also checks the new weights in the same pass (saving two passes over the gradient and
-//! the weights per step).
+//! the weights per step). [`bias_tanh_f32`] is the forward pass's `tanh(z + b)` on 16 lanes
+//! (the compiler's own vectorization of the portable loop runs 8 lanes and about half as fast).
 //!
 //! The module holds the crate's only `unsafe` code: the intrinsics' loads and stores through raw
 //! pointers, each in bounds by the checks at the top of the safe entry points.
@@ -278,12 +279,117 @@ pub fn grad_adam_f32(
     }
 }
 
+/// `z := tanh(z + b)` on every column of `z` (column-major, `b.len()` rows per column), with
+/// `tanh` the critic's [`crate::mlp_critic::fast_tanh_f32`]: the same operations in the same
+/// order on 16 lanes at a time, so every element is bit-identical to the portable loop
+/// (tested on a sweep, the special values and every tail length).
+///
+/// Returns `false` (nothing done) when the kernel cannot run here or `z` is not a whole number
+/// of columns.
+pub fn bias_tanh_f32(z: &mut [f32], b: &[f32]) -> bool {
+    let rows = b.len();
+    if !available() || rows == 0 || !z.len().is_multiple_of(rows) {
+        return false;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: AVX-512 F is present and `z` holds whole columns of `b.len()` rows.
+        unsafe { x86::bias_tanh(z, b) };
+        true
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::KC;
     use std::arch::x86_64::*;
 
     use super::AdamStep;
+
+    /// [`crate::mlp_critic::fast_tanh_f32`] on 16 lanes: each step is the same IEEE operation
+    /// (no fused multiply-adds, as in the portable code).
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn tanh16(x: __m512) -> __m512 {
+        let c = _mm512_set1_ps;
+        let sign = c(-0.0);
+        let ax = _mm512_castsi512_ps(_mm512_andnot_epi32(
+            _mm512_castps_si512(sign),
+            _mm512_castps_si512(x),
+        ));
+        // `if ax > 9 { 9 } else { ax }`: an ordered comparison, false for NaN, which stays.
+        let over = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(ax, c(9.0));
+        let ax = _mm512_mask_mov_ps(ax, over, c(9.0));
+        let y = _mm512_mul_ps(c(-2.0), ax);
+        let magic = c(12_582_912.0);
+        let shifted = _mm512_add_ps(_mm512_mul_ps(y, c(std::f32::consts::LOG2_E)), magic);
+        let n = _mm512_sub_ps(shifted, magic);
+        let r = _mm512_sub_ps(
+            _mm512_sub_ps(y, _mm512_mul_ps(n, c(0.693_145_75))),
+            _mm512_mul_ps(n, c(1.428_606_8e-6)),
+        );
+        let mut q = _mm512_add_ps(c(1.0 / 5040.0), _mm512_mul_ps(r, c(1.0 / 40320.0)));
+        for coef in [1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 1.0 / 2.0] {
+            q = _mm512_add_ps(c(coef), _mm512_mul_ps(r, q));
+        }
+        let em_r = _mm512_add_ps(r, _mm512_mul_ps(_mm512_mul_ps(r, r), q));
+        let n_bits = _mm512_sub_epi32(_mm512_castps_si512(shifted), _mm512_castps_si512(magic));
+        let two_n = _mm512_castsi512_ps(_mm512_slli_epi32::<23>(_mm512_add_epi32(
+            n_bits,
+            _mm512_set1_epi32(127),
+        )));
+        let m = _mm512_add_ps(_mm512_mul_ps(two_n, em_r), _mm512_sub_ps(two_n, c(1.0)));
+        let neg_m = _mm512_castsi512_ps(_mm512_xor_epi32(
+            _mm512_castps_si512(m),
+            _mm512_castps_si512(sign),
+        ));
+        let t = _mm512_div_ps(neg_m, _mm512_add_ps(c(2.0), m));
+        // copysign(t, x): the sign bit from `x`, the rest from `t`.
+        _mm512_castsi512_ps(_mm512_ternarylogic_epi32::<0xAC>(
+            _mm512_castps_si512(sign),
+            _mm512_castps_si512(t),
+            _mm512_castps_si512(x),
+        ))
+    }
+
+    /// See [`super::bias_tanh_f32`].
+    ///
+    /// # Safety
+    /// AVX-512 F must be present and `z.len()` a multiple of `b.len() > 0`.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn bias_tanh(z: &mut [f32], b: &[f32]) {
+        let rows = b.len();
+        let full = rows / 16 * 16;
+        let tail: __mmask16 = (1u16 << (rows % 16)).wrapping_sub(1);
+        let bp = b.as_ptr();
+        for col in z.chunks_exact_mut(rows) {
+            let zp = col.as_mut_ptr();
+            let mut i = 0;
+            while i < full {
+                // SAFETY: `i + 16 ≤ rows`, the length of the column and of `b`.
+                unsafe {
+                    let v = _mm512_add_ps(_mm512_loadu_ps(zp.add(i)), _mm512_loadu_ps(bp.add(i)));
+                    _mm512_storeu_ps(zp.add(i), tanh16(v));
+                }
+                i += 16;
+            }
+            if tail != 0 {
+                // SAFETY: the mask covers the `rows − i < 16` elements left (masked lanes are
+                // neither read nor written).
+                unsafe {
+                    let v = _mm512_add_ps(
+                        _mm512_maskz_loadu_ps(tail, zp.add(i)),
+                        _mm512_maskz_loadu_ps(tail, bp.add(i)),
+                    );
+                    _mm512_mask_storeu_ps(zp.add(i), tail, tanh16(v));
+                }
+            }
+        }
+    }
 
     /// The Adam update of 16 lanes, in the order of [`AdamStep::scalar`].
     #[inline]
@@ -988,6 +1094,76 @@ mod tests {
         }
         let mut short = vec![0.0; 15];
         assert!(!transpose_f32(&[0.0; 16], 4, 4, &mut short));
+    }
+
+    /// The vector `tanh(z + b)` against the portable `fast_tanh_f32` loop, bit for bit: a dense
+    /// sweep of [−12, 12] (both branches of the clamp, the `n = 0` range, the saturation), the
+    /// special values (±0, ±∞, NaN, subnormals, the clamp's edge), random biases, and columns
+    /// of every length from 1 to 40 (the masked tail) as well as the critic's 256.
+    #[test]
+    fn bias_tanh_equals_the_portable_loop_bit_for_bit() {
+        if !available() {
+            return;
+        }
+        let portable = |z: &mut [f32], b: &[f32]| {
+            for col in z.chunks_exact_mut(b.len()) {
+                for (x, &bi) in col.iter_mut().zip(b) {
+                    *x = crate::mlp_critic::fast_tanh_f32(*x + bi);
+                }
+            }
+        };
+        let mut inputs: Vec<f32> = vec![
+            0.0,
+            -0.0,
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            1e-45,
+            -1e-45,
+            1e-30,
+            9.0,
+            -9.0,
+            f32::from_bits(9.0f32.to_bits() + 1),
+            f32::from_bits(9.0f32.to_bits() - 1),
+            f32::MAX,
+            f32::MIN,
+            0.346_573_6, // ln 2 / 2, where n switches from 0
+        ];
+        let mut x = -12.0f32;
+        while x < 12.0 {
+            inputs.push(x);
+            x += 1.0 / 1024.0 + x.abs() * 1e-4;
+        }
+        inputs.extend(values(4096, 7).iter().map(|v| v * 4.0));
+        let mut checked = 0;
+        for rows in (1..=40).chain([256]) {
+            let len = inputs.len() / rows * rows;
+            for b in [vec![0.0; rows], values(rows, rows as u64)] {
+                let mut want = inputs[..len].to_vec();
+                let mut got = want.clone();
+                portable(&mut want, &b);
+                assert!(bias_tanh_f32(&mut got, &b));
+                for (i, (w, g)) in want.iter().zip(&got).enumerate() {
+                    assert_eq!(
+                        w.to_bits(),
+                        g.to_bits(),
+                        "rows {rows}, element {i}: input {}, bias {}",
+                        inputs[i],
+                        b[i % rows]
+                    );
+                }
+                checked += len;
+            }
+        }
+        assert!(checked > 1_000_000);
+        // Not whole columns, or no rows: nothing done.
+        let mut z = vec![1.0f32; 10];
+        assert!(!bias_tanh_f32(&mut z, &[0.0; 3]));
+        assert!(!bias_tanh_f32(&mut z, &[]));
+        assert!(z.iter().all(|&v| v == 1.0));
     }
 
     /// The SIMD Adam pass against the portable `Adam::step`: parameters and both moments bit
