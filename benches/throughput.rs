@@ -37,6 +37,9 @@
 //! Run without a filter, the tables replace the section "End-to-end throughput" of
 //! `docs/performance.md` (created if absent; other sections are kept).
 //!
+//! `ZOAC_THROUGHPUT_MINIBATCHES=20,32` adds Hopper linear cases with those critic minibatch
+//! counts (`-- hopper-linear-l` runs them beside the default's 64).
+//!
 //! Two extra modes (environment variables; nothing is written):
 //! * `ZOAC_THROUGHPUT_PROFILE=ITERS` (and `ZOAC_THROUGHPUT_THREADS`, default 1): only the
 //!   end-to-end training, for `perf record`;
@@ -1308,8 +1311,21 @@ fn main() -> BoxResult<()> {
             restart_episodes: true,
         },
     ];
+    // `ZOAC_THROUGHPUT_MINIBATCHES=20,32`: Hopper linear with these critic minibatch counts
+    // as well (`hopper-linear-l20`, …), to weigh a count's speed against its returns.
+    let extra: Vec<Case> = std::env::var("ZOAC_THROUGHPUT_MINIBATCHES")
+        .unwrap_or_default()
+        .split(',')
+        .filter_map(|l| l.trim().parse::<usize>().ok())
+        .map(|l| Case {
+            name: Box::leak(format!("hopper-linear-l{l}").into_boxed_str()),
+            minibatches: l,
+            ..cases[1].clone()
+        })
+        .collect();
     let chosen: Vec<Case> = cases
         .iter()
+        .chain(&extra)
         .filter(|c| filter.as_deref().is_none_or(|f| c.name.contains(f)))
         .cloned()
         .collect();
