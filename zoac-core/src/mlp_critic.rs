@@ -97,29 +97,44 @@ pub trait CriticScalar:
 pub fn fast_tanh_f32(x: f32) -> f32 {
     // Clamp with a comparison that is false for NaN, so NaN propagates.
     let ax = x.abs();
-    let ax = if ax > 9.0 { 9.0 } else { ax };
+    let ax = if ax > TANH_CLAMP { TANH_CLAMP } else { ax };
     let y = -2.0 * ax; // ∈ [−18, 0]
-    const MAGIC: f32 = 12_582_912.0; // 1.5 · 2²³: adding it rounds to an integer.
-    let shifted = y * std::f32::consts::LOG2_E + MAGIC;
-    let n = shifted - MAGIC;
-    // ln 2 split so that n · LN2_HI is exact for |n| < 2⁸.
-    const LN2_HI: f32 = 0.693_145_75;
-    const LN2_LO: f32 = 1.428_606_8e-6;
-    let r = (y - n * LN2_HI) - n * LN2_LO;
-    // expm1(r) = r + r² (1/2 + r (1/6 + …)).
-    let q = 1.0 / 2.0
-        + r * (1.0 / 6.0
-            + r * (1.0 / 24.0
-                + r * (1.0 / 120.0
-                    + r * (1.0 / 720.0 + r * (1.0 / 5040.0 + r * (1.0 / 40320.0))))));
+    let shifted = y * std::f32::consts::LOG2_E + TANH_MAGIC;
+    let n = shifted - TANH_MAGIC;
+    let r = (y - n * TANH_LN2_HI) - n * TANH_LN2_LO;
+    // expm1(r) = r + r² (1/2 + r (1/6 + …)), Horner from the innermost term.
+    let mut q = TANH_POLY[6];
+    for k in (0..6).rev() {
+        q = TANH_POLY[k] + r * q;
+    }
     let em_r = r + r * r * q;
     // 2ⁿ from the integer held in the low mantissa bits of `shifted` (n ∈ [−26, 0]).
-    let n_bits = shifted.to_bits().wrapping_sub(MAGIC.to_bits());
+    let n_bits = shifted.to_bits().wrapping_sub(TANH_MAGIC.to_bits());
     let two_n = f32::from_bits(n_bits.wrapping_add(127) << 23);
     let m = two_n * em_r + (two_n - 1.0);
     let t = -m / (2.0 + m);
     t.copysign(x)
 }
+
+/// [`fast_tanh_f32`]'s constants, shared with its AVX-512 form (`crate::simd`): `|x|` is
+/// clamped here (`tanh` is 1 in `f32` beyond it).
+pub(crate) const TANH_CLAMP: f32 = 9.0;
+/// 1.5 · 2²³: adding it rounds to an integer.
+pub(crate) const TANH_MAGIC: f32 = 12_582_912.0;
+/// ln 2 split so that `n · TANH_LN2_HI` is exact for `|n| < 2⁸`.
+pub(crate) const TANH_LN2_HI: f32 = 0.693_145_75;
+/// See [`TANH_LN2_HI`].
+pub(crate) const TANH_LN2_LO: f32 = 1.428_606_8e-6;
+/// `1/(k + 2)!` for `k = 0..7`: the Taylor polynomial of `(expm1(r) − r) / r²`.
+pub(crate) const TANH_POLY: [f32; 7] = [
+    1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5040.0,
+    1.0 / 40320.0,
+];
 
 // `Sealed` cannot be named outside the crate, so the crate-private `AdamKernel` in its
 // methods is never reachable from outside either.

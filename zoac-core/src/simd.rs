@@ -18,8 +18,10 @@
 //! `Wᵀ δ` also reads a column-major `A` (the critic keeps such copies for small minibatches),
 //! and [`adam_f32`] is the critic's Adam step with the portable update's exact arithmetic
 //! that also checks the new weights in the same pass (saving two passes over the gradient and
-//! the weights per step). [`bias_tanh_f32`] is the forward pass's `tanh(z + b)` on 16 lanes
-//! (the compiler's own vectorization of the portable loop runs 8 lanes and about half as fast).
+//! the weights per step). [`bias_tanh_f32`] is the forward pass's `tanh(z + b)` on 16 lanes:
+//! built for the baseline x86-64 target, as a dependency is, the compiler vectorizes the
+//! portable loop on SSE2's 4 lanes at about half the speed (with `target-cpu=native`, on 8
+//! lanes, within 10 %; docs/performance.md).
 //!
 //! The module holds the crate's only `unsafe` code: the intrinsics' loads and stores through raw
 //! pointers, each in bounds by the checks at the top of the safe entry points.
@@ -315,26 +317,28 @@ mod x86 {
     #[inline]
     #[target_feature(enable = "avx512f")]
     fn tanh16(x: __m512) -> __m512 {
+        use crate::mlp_critic::{TANH_CLAMP, TANH_LN2_HI, TANH_LN2_LO, TANH_MAGIC, TANH_POLY};
         let c = _mm512_set1_ps;
         let sign = c(-0.0);
         let ax = _mm512_castsi512_ps(_mm512_andnot_epi32(
             _mm512_castps_si512(sign),
             _mm512_castps_si512(x),
         ));
-        // `if ax > 9 { 9 } else { ax }`: an ordered comparison, false for NaN, which stays.
-        let over = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(ax, c(9.0));
-        let ax = _mm512_mask_mov_ps(ax, over, c(9.0));
+        // `if ax > TANH_CLAMP { TANH_CLAMP } else { ax }`: an ordered comparison, false for
+        // NaN, which stays.
+        let over = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(ax, c(TANH_CLAMP));
+        let ax = _mm512_mask_mov_ps(ax, over, c(TANH_CLAMP));
         let y = _mm512_mul_ps(c(-2.0), ax);
-        let magic = c(12_582_912.0);
+        let magic = c(TANH_MAGIC);
         let shifted = _mm512_add_ps(_mm512_mul_ps(y, c(std::f32::consts::LOG2_E)), magic);
         let n = _mm512_sub_ps(shifted, magic);
         let r = _mm512_sub_ps(
-            _mm512_sub_ps(y, _mm512_mul_ps(n, c(0.693_145_75))),
-            _mm512_mul_ps(n, c(1.428_606_8e-6)),
+            _mm512_sub_ps(y, _mm512_mul_ps(n, c(TANH_LN2_HI))),
+            _mm512_mul_ps(n, c(TANH_LN2_LO)),
         );
-        let mut q = _mm512_add_ps(c(1.0 / 5040.0), _mm512_mul_ps(r, c(1.0 / 40320.0)));
-        for coef in [1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 1.0 / 2.0] {
-            q = _mm512_add_ps(c(coef), _mm512_mul_ps(r, q));
+        let mut q = c(TANH_POLY[6]);
+        for k in (0..6).rev() {
+            q = _mm512_add_ps(c(TANH_POLY[k]), _mm512_mul_ps(r, q));
         }
         let em_r = _mm512_add_ps(r, _mm512_mul_ps(_mm512_mul_ps(r, r), q));
         let n_bits = _mm512_sub_epi32(_mm512_castps_si512(shifted), _mm512_castps_si512(magic));
