@@ -5,7 +5,8 @@
 
 Prints the Markdown table (best evaluation return within the budget, mean ± sample std over
 seeds, with the seed count) and copies each run's evaluation rows (iteration, env_steps,
-eval_return, wall_time_s) to OUT_DIR/<run>.csv. Standard library only.
+wall_time_s, eval_return) to OUT_DIR/<run>.csv, the final evaluation (summary.json) last.
+Standard library only.
 """
 import csv, json, os, statistics, sys
 
@@ -32,9 +33,16 @@ for name in sorted(os.listdir(runs)):
     with open(os.path.join(d, "metrics.csv")) as f, open(os.path.join(out, name + ".csv"), "w", newline="") as g:
         w = csv.writer(g)
         w.writerow(["iteration", "env_steps", "wall_time_s", "eval_return"])
+        last = None
         for row in csv.DictReader(f):
             if row["eval_return"]:
                 w.writerow([row["iteration"], row["env_steps"], row["wall_time_s"], row["eval_return"]])
+                last = int(row["env_steps"])
+        # The evaluation at the end of the run is in summary.json only (metrics.csv has a row
+        # per iteration, and the final one comes after the last); best_eval_return counts it.
+        final = summary.get("final_eval_return")
+        if final is not None and (last is None or last < summary["env_steps"]):
+            w.writerow([summary["iterations"], summary["env_steps"], summary["wall_time_s"], final])
 
 print("| method | " + " | ".join(t for _, t in TASKS) + " |")
 print("|---|" + "---:|" * len(TASKS))

@@ -84,7 +84,8 @@ impl Default for RunConfig {
 
 /// Critic minibatches of the default run (Hopper-v5, linear): Table 3's "batch size L = 4" read
 /// as 4 minibatches leaves the critic behind (3073.51 ± 261.50 over 5 seeds against the paper's
-/// 3333.60); 64 minibatches of 20 reach 3324.92 ± 151.58 (docs/results.md, Table 1).
+/// 3333.60); 64 minibatches of 20 reach 3324.92 ± 151.58 (docs/results.md, Table 1). On the
+/// held-out seeds 5–9 they reach 2614.40 ± 816.49, and 20 minibatches (2849.49) do as well.
 pub const HOPPER_LINEAR_MINIBATCHES: usize = 64;
 
 /// The algorithms, as `--algo` names them.
