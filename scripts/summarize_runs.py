@@ -3,40 +3,67 @@
 
     python3 scripts/summarize_runs.py [--steps N] [--csv OUT_DIR] RUN_DIR...
 
-For each run: the maximum eval_return in metrics.csv over rows with env_steps <= N (all rows
-without --steps), and the last evaluated return. Prints a Markdown table; with --csv, copies each run's evaluation rows
-(iteration, env_steps, wall_time_s, eval_return) to OUT_DIR/<run>.csv. Standard library only.
+For each run: the maximum evaluation return over its evaluations with env_steps <= N (all of
+them without --steps), and the last evaluated return. The evaluations are metrics.csv's rows
+with an eval_return and, last, the evaluation at the end of the run, which is in summary.json
+only. Prints a Markdown table; with --csv, copies each run's evaluations (iteration,
+env_steps, wall_time_s, eval_return) to OUT_DIR/<run>.csv. Standard library only.
 """
-import csv, os, sys
+import csv, json, os, sys
 
-args = sys.argv[1:]
-limit = None
-if args[:1] == ["--steps"]:
-    limit, args = float(args[1]), args[2:]
-out = None
-if args[:1] == ["--csv"]:
-    out, args = args[1], args[2:]
-    os.makedirs(out, exist_ok=True)
-print("| run | best eval return | last eval return | env steps |")
-print("|---|---:|---:|---:|")
-for d in args:
-    best, last, steps = None, None, 0
-    rows = []
+
+def eval_rows(d, limit=None):
+    """(evaluations as [iteration, env_steps, wall_time_s, eval_return] strings, env steps
+    reached) of run directory `d`, within `limit` env steps if given."""
+    rows, steps = [], 0
     with open(os.path.join(d, "metrics.csv")) as f:
         for row in csv.DictReader(f):
             s = int(row["env_steps"])
             if limit is not None and s > limit:
-                break
+                return rows, steps
             steps = s
             if row["eval_return"]:
                 rows.append([row["iteration"], row["env_steps"], row["wall_time_s"], row["eval_return"]])
-                r = float(row["eval_return"])
-                last = r
-                best = r if best is None else max(best, r)
-    if out:
-        with open(os.path.join(out, os.path.basename(d.rstrip("/")) + ".csv"), "w", newline="") as g:
-            w = csv.writer(g)
-            w.writerow(["iteration", "env_steps", "wall_time_s", "eval_return"])
-            w.writerows(rows)
-    fmt = lambda x: "—" if x is None else f"{x:.1f}"
-    print(f"| {os.path.basename(d.rstrip('/'))} | {fmt(best)} | {fmt(last)} | {steps} |")
+    # The evaluation after the last iteration (the run's `final_eval_return`) comes after the
+    # last metrics row, unless that row was evaluated already.
+    path = os.path.join(d, "summary.json")
+    if os.path.isfile(path):
+        summary = json.load(open(path))
+        final, at = summary.get("final_eval_return"), summary.get("env_steps", 0)
+        last = int(rows[-1][1]) if rows else None
+        if final is not None and (limit is None or at <= limit) and (last is None or last < at):
+            rows.append([str(summary["iterations"]), str(at), str(summary["wall_time_s"]), str(final)])
+            steps = max(steps, at)
+    return rows, steps
+
+
+def write_csv(path, rows):
+    with open(path, "w", newline="") as g:
+        w = csv.writer(g)
+        w.writerow(["iteration", "env_steps", "wall_time_s", "eval_return"])
+        w.writerows(rows)
+
+
+def main(args):
+    limit = None
+    if args[:1] == ["--steps"]:
+        limit, args = float(args[1]), args[2:]
+    out = None
+    if args[:1] == ["--csv"]:
+        out, args = args[1], args[2:]
+        os.makedirs(out, exist_ok=True)
+    print("| run | best eval return | last eval return | env steps |")
+    print("|---|---:|---:|---:|")
+    for d in args:
+        rows, steps = eval_rows(d, limit)
+        returns = [float(r[3]) for r in rows]
+        best = max(returns) if returns else None
+        last = returns[-1] if returns else None
+        if out:
+            write_csv(os.path.join(out, os.path.basename(d.rstrip("/")) + ".csv"), rows)
+        fmt = lambda x: "—" if x is None else f"{x:.1f}"
+        print(f"| {os.path.basename(d.rstrip('/'))} | {fmt(best)} | {fmt(last)} | {steps} |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -8,7 +8,9 @@ seeds, with the seed count) and copies each run's evaluation rows (iteration, en
 wall_time_s, eval_return) to OUT_DIR/<run>.csv, the final evaluation (summary.json) last.
 Standard library only.
 """
-import csv, json, os, statistics, sys
+import json, os, statistics, sys
+
+from summarize_runs import eval_rows, write_csv
 
 runs = sys.argv[1] if len(sys.argv) > 1 else "runs/table1"
 out = sys.argv[2] if len(sys.argv) > 2 else "docs/results/table1"
@@ -30,19 +32,7 @@ for name in sorted(os.listdir(runs)):
             method, rest = m, name[len(m) + 1:]
     task = rest.rsplit("-seed", 1)[0]
     best.setdefault((method, task), []).append(summary["best_eval_return"])
-    with open(os.path.join(d, "metrics.csv")) as f, open(os.path.join(out, name + ".csv"), "w", newline="") as g:
-        w = csv.writer(g)
-        w.writerow(["iteration", "env_steps", "wall_time_s", "eval_return"])
-        last = None
-        for row in csv.DictReader(f):
-            if row["eval_return"]:
-                w.writerow([row["iteration"], row["env_steps"], row["wall_time_s"], row["eval_return"]])
-                last = int(row["env_steps"])
-        # The evaluation at the end of the run is in summary.json only (metrics.csv has a row
-        # per iteration, and the final one comes after the last); best_eval_return counts it.
-        final = summary.get("final_eval_return")
-        if final is not None and (last is None or last < summary["env_steps"]):
-            w.writerow([summary["iterations"], summary["env_steps"], summary["wall_time_s"], final])
+    write_csv(os.path.join(out, name + ".csv"), eval_rows(d)[0])
 
 print("| method | " + " | ".join(t for _, t in TASKS) + " |")
 print("|---|" + "---:|" * len(TASKS))
