@@ -239,6 +239,15 @@ fn metric_curve(dir: &Path, metric: &str) -> Result<Vec<(f64, f64)>> {
         )
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The evaluation after the last iteration (often a run's best) is in summary.json only.
+    if metric == "eval_return"
+        && let Some(s) = rundir::load_summary(dir)?
+    {
+        let at = s.env_steps as f64;
+        if s.final_eval_return.is_finite() && pts.last().is_none_or(|p| p.0 < at) {
+            pts.push((at, s.final_eval_return));
+        }
+    }
     if pts.is_empty() {
         return Err(CliError::run_dir(
             dir,
@@ -689,5 +698,68 @@ mod tests {
         assert_eq!(dir_label(Path::new("a/top-b")), "top-b");
         assert_eq!(dir_label(Path::new("a/x-seed")), "x-seed");
         assert!(Spread::parse("sd").is_err());
+    }
+
+    #[test]
+    fn the_final_evaluation_ends_the_return_curve() {
+        let dir = std::env::temp_dir().join(format!("zoac-cli-final-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join(rundir::METRICS),
+            format!(
+                "{}\n1,10,0.1,5,7.5,,0,1,,\n2,20,0.2,6,,,0,1,,\n",
+                rundir::METRICS_HEADER
+            ),
+        )
+        .unwrap();
+        // No summary yet (a run in progress): the rows alone.
+        assert_eq!(
+            metric_curve(&dir, "eval_return").unwrap(),
+            vec![(10.0, 7.5)]
+        );
+        let summary = rundir::Summary {
+            env: "Pendulum-v1".into(),
+            policy: "linear".into(),
+            algorithm: "zoac".into(),
+            seed: 0,
+            completed: true,
+            stop_reason: "MaxEnvSteps".into(),
+            iterations: 2,
+            env_steps: 20,
+            wall_time_s: 0.2,
+            steps_per_s: 100.0,
+            best_eval_return: Some(9.0),
+            final_eval_return: 9.0,
+            eval_episodes: 10,
+            ranks: 1,
+            comm_bytes_per_iteration: 0.0,
+            comm_s_per_iteration: 0.0,
+            versions: rundir::Versions::current(),
+        };
+        std::fs::write(
+            dir.join(rundir::SUMMARY),
+            serde_json::to_vec(&summary).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            metric_curve(&dir, "eval_return").unwrap(),
+            vec![(10.0, 7.5), (20.0, 9.0)]
+        );
+        // Other columns are the rows only.
+        assert_eq!(
+            metric_curve(&dir, "train_return").unwrap(),
+            vec![(10.0, 5.0), (20.0, 6.0)]
+        );
+        // A last row evaluated already is not drawn twice.
+        std::fs::write(
+            dir.join(rundir::METRICS),
+            format!(
+                "{}\n1,10,0.1,5,7.5,,0,1,,\n2,20,0.2,6,9,,0,1,,\n",
+                rundir::METRICS_HEADER
+            ),
+        )
+        .unwrap();
+        assert_eq!(metric_curve(&dir, "eval_return").unwrap().len(), 2);
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

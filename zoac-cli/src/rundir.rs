@@ -281,6 +281,22 @@ pub fn load_policy(dir: &Path, best: bool) -> Result<SavedPolicy> {
     Ok(SavedPolicy::load(&path)?)
 }
 
+/// Reads `summary.json` from a run directory; `None` when the run has not finished (no file).
+///
+/// # Errors
+/// I/O failures other than a missing file, a malformed summary.
+pub fn load_summary(dir: &Path) -> Result<Option<Summary>> {
+    let path = dir.join(SUMMARY);
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(CliError::io(&path)(e)),
+    };
+    serde_json::from_slice(&bytes)
+        .map(Some)
+        .map_err(|e| CliError::run_dir(dir, format!("malformed {SUMMARY}: {e}")))
+}
+
 /// `YYYYmmdd-HHMMSS` (UTC) of the current time.
 pub fn timestamp() -> String {
     let secs = std::time::SystemTime::now()
