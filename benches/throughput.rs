@@ -37,8 +37,8 @@
 //! Run without a filter, the tables replace the section "End-to-end throughput" of
 //! `docs/performance.md` (created if absent; other sections are kept).
 //!
-//! `ZOAC_THROUGHPUT_MINIBATCHES=20,32` adds Hopper linear cases with those critic minibatch
-//! counts (`-- hopper-linear-l` runs them beside the default's 64).
+//! `ZOAC_THROUGHPUT_MINIBATCHES=4,32` adds Hopper linear cases with those critic minibatch
+//! counts (`-- hopper-linear` runs them beside the default's 20 and the former default's 64).
 //!
 //! Two extra modes (environment variables; nothing is written):
 //! * `ZOAC_THROUGHPUT_PROFILE=ITERS` (and `ZOAC_THROUGHPUT_THREADS`, default 1): only the
@@ -1272,17 +1272,18 @@ where
 fn main() -> BoxResult<()> {
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
     let cases = [
+        // The zoac command's default (configs/zoac-hopper-linear.toml): 20 critic minibatches
+        // since the eleventh session.
         Case {
             name: "hopper-linear",
             policy: PolicyKind::Linear,
             workers: 4,
             rollout_len: 20,
             segments: 16,
-            minibatches: 4,
+            minibatches: 20,
             restart_episodes: false,
         },
-        // The zoac command's Hopper default since the third session (64 critic minibatches:
-        // the returns of docs/results.md, Table 1).
+        // The default of the third to the tenth session (64 critic minibatches), for comparison.
         Case {
             name: "hopper-linear-l64",
             policy: PolicyKind::Linear,
@@ -1311,8 +1312,8 @@ fn main() -> BoxResult<()> {
             restart_episodes: true,
         },
     ];
-    // `ZOAC_THROUGHPUT_MINIBATCHES=20,32`: Hopper linear with these critic minibatch counts
-    // as well (`hopper-linear-l20`, …), to weigh a count's speed against its returns.
+    // `ZOAC_THROUGHPUT_MINIBATCHES=4,32`: Hopper linear with these critic minibatch counts
+    // as well (`hopper-linear-l4`, …), to weigh a count's speed against its returns.
     let extra: Vec<Case> = std::env::var("ZOAC_THROUGHPUT_MINIBATCHES")
         .unwrap_or_default()
         .split(',')
@@ -1320,7 +1321,7 @@ fn main() -> BoxResult<()> {
         .map(|l| Case {
             name: Box::leak(format!("hopper-linear-l{l}").into_boxed_str()),
             minibatches: l,
-            ..cases[1].clone()
+            ..cases[0].clone()
         })
         .collect();
     let chosen: Vec<Case> = cases

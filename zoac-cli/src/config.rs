@@ -58,8 +58,9 @@ pub struct RunConfig {
 }
 
 impl Default for RunConfig {
-    /// ZOAC, linear policy, Hopper-v5, the paper's Table 3 settings, 2e6 steps, evaluation every
-    /// 20 iterations: the same run as `configs/zoac-hopper-linear.toml`.
+    /// ZOAC, linear policy, Hopper-v5, the paper's Table 3 settings but for the critic's
+    /// minibatches (see [`HOPPER_LINEAR_MINIBATCHES`]), 2e6 steps, evaluation every 20
+    /// iterations: the same run as `configs/zoac-hopper-linear.toml`.
     fn default() -> Self {
         RunConfig {
             env: DEFAULT_ENV.to_string(),
@@ -82,11 +83,11 @@ impl Default for RunConfig {
     }
 }
 
-/// Critic minibatches of the default run (Hopper-v5, linear): Table 3's "batch size L = 4" read
-/// as 4 minibatches leaves the critic behind (3073.51 ± 261.50 over 5 seeds against the paper's
-/// 3333.60); 64 minibatches of 20 reach 3324.92 ± 151.58 (docs/results.md, Table 1). On the
-/// held-out seeds 5–9 they reach 2614.40 ± 816.49, and 20 minibatches (2849.49) do as well.
-pub const HOPPER_LINEAR_MINIBATCHES: usize = 64;
+/// Critic minibatches of the default run (Hopper-v5, linear). Table 3's "batch size L = 4", read
+/// as 4 minibatches, leaves the critic behind: 3073.51 ± 261.50 over 5 seeds, against the paper's
+/// 3333.60. Over seeds 0–14, 20 minibatches of 64 reach 3084.13 ± 580.05 and 64 minibatches
+/// reach 3041.73 ± 575.59. 20 train about 10 % faster (docs/results.md, docs/performance.md).
+pub const HOPPER_LINEAR_MINIBATCHES: usize = 20;
 
 /// The algorithms, as `--algo` names them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -302,8 +303,9 @@ mod tests {
             panic!("not zoac")
         };
         assert_eq!((z.workers, z.rollout_len, z.segments), (4, 20, 16));
+        // The minibatches differ from Table 3's "L = 4" (docs/results.md says why).
         assert_eq!(z.sigma, 0.04);
-        assert_eq!((z.critic.minibatches, z.critic.epochs), (64, 3));
+        assert_eq!((z.critic.minibatches, z.critic.epochs), (20, 3));
         assert_eq!(z.critic.hidden, vec![256, 256]);
         assert_eq!(z.actor.lr, 0.005);
         assert_eq!(z.critic.adam.lr, 3e-4);

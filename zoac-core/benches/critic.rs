@@ -247,14 +247,16 @@ fn main() {
         "cpu"
     );
     let fits = [
-        bench_fit(1, "Hopper", 11, 1280, 3, 4),
+        bench_fit(1, "Hopper L4", 11, 1280, 3, 4),
+        bench_fit(1, "Hopper", 11, 1280, 3, 20),
         bench_fit(1, "Hopper L64", 11, 1280, 3, 64),
         bench_fit(1, "HalfCheetah", 17, 1280, 3, 12),
         bench_fit(1, "Ant", 105, 40960, 1, 28),
     ];
     // The same on a 2-thread pool: fit and values are data-parallel inside the critic
     // (bit-identical results); the on-CPU column is the calling thread's only.
-    bench_fit(2, "Hopper", 11, 1280, 3, 4);
+    bench_fit(2, "Hopper L4", 11, 1280, 3, 4);
+    bench_fit(2, "Hopper", 11, 1280, 3, 20);
     bench_fit(2, "Hopper L64", 11, 1280, 3, 64);
     bench_fit(2, "HalfCheetah", 17, 1280, 3, 12);
     bench_fit(2, "Ant", 105, 40960, 1, 28);
@@ -301,13 +303,13 @@ fn main() {
     }
     println!();
     println!(
-        "critic fit GFLOP/s / G (f32 256×256×320), wall medians and on-CPU medians: Hopper {:.0} % / {:.0} %, HalfCheetah {:.0} % / {:.0} %, Ant {:.0} % / {:.0} %",
-        100.0 * fits[0].0 / g.0,
-        100.0 * fits[0].1 / g.1,
-        100.0 * fits[2].0 / g.0,
-        100.0 * fits[2].1 / g.1,
+        "critic fit GFLOP/s / G (f32 256×256×320), wall medians and on-CPU medians: Hopper (20 minibatches) {:.0} % / {:.0} %, HalfCheetah {:.0} % / {:.0} %, Ant {:.0} % / {:.0} %",
+        100.0 * fits[1].0 / g.0,
+        100.0 * fits[1].1 / g.1,
         100.0 * fits[3].0 / g.0,
         100.0 * fits[3].1 / g.1,
+        100.0 * fits[4].0 / g.0,
+        100.0 * fits[4].1 / g.1,
     );
     println!();
     println!("element-wise costs: wall median, best, on-CPU median");
