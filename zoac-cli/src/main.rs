@@ -81,7 +81,8 @@ enum Command {
     /// Learning curves (evaluation return, or another metric, vs env steps; mean and 95 %
     /// interval per label).
     Plot {
-        /// Run directories.
+        /// Run directories, or CSV files of evaluation rows (`env_steps` and the metric's
+        /// column, as committed under docs/results/; labelled by file name without `-seed<k>`).
         #[arg(required = true)]
         runs: Vec<PathBuf>,
         /// Output file (.png or .svg).

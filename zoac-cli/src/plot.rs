@@ -224,9 +224,21 @@ pub const METRICS: [(&str, &str); 5] = [
     ("critic_loss", "critic loss"),
 ];
 
-/// The `(env_steps, metric)` points of a run, rows without the metric skipped.
+/// Whether a `zoac plot` argument is a CSV file (evaluation rows, as committed under
+/// docs/results/) rather than a run directory.
+fn is_csv(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e == "csv") && path.is_file()
+}
+
+/// The `(env_steps, metric)` points of a run (a run directory, or a CSV file with `env_steps`
+/// and the metric's column), rows without the metric skipped.
 fn metric_curve(dir: &Path, metric: &str) -> Result<Vec<(f64, f64)>> {
-    let m = Metrics::load(dir)?;
+    let csv = is_csv(dir);
+    let m = if csv {
+        Metrics::load_file(dir)?
+    } else {
+        Metrics::load(dir)?
+    };
     let (sx, sy) = (m.column(dir, "env_steps")?, m.column(dir, metric)?);
     let mut pts: Vec<(f64, f64)> = m
         .rows
@@ -241,6 +253,7 @@ fn metric_curve(dir: &Path, metric: &str) -> Result<Vec<(f64, f64)>> {
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     // The evaluation after the last iteration (often a run's best) is in summary.json only.
     if metric == "eval_return"
+        && !csv
         && let Some(s) = rundir::load_summary(dir)?
     {
         let at = s.env_steps as f64;
@@ -389,10 +402,13 @@ pub struct PlotOptions {
 
 /// A run's label from its directory name: the name without a trailing `-seed<digits>`.
 fn dir_label(dir: &Path) -> String {
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| dir.display().to_string());
+    let name = if is_csv(dir) {
+        dir.file_stem()
+    } else {
+        dir.file_name()
+    }
+    .map(|n| n.to_string_lossy().into_owned())
+    .unwrap_or_else(|| dir.display().to_string());
     match name.rsplit_once("-seed") {
         Some((head, k)) if !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()) => {
             head.to_string()
@@ -428,7 +444,7 @@ pub fn plot(runs: &[std::path::PathBuf], out: &Path, opts: &PlotOptions) -> Resu
     }
     let mut groups: Vec<(String, Vec<Curve>)> = Vec::new();
     for dir in runs {
-        let label = if opts.label_by_dir {
+        let label = if opts.label_by_dir || is_csv(dir) {
             dir_label(dir)
         } else {
             rundir::load_config(dir)?.label()
@@ -760,6 +776,19 @@ mod tests {
         )
         .unwrap();
         assert_eq!(metric_curve(&dir, "eval_return").unwrap().len(), 2);
+        // A CSV of evaluation rows in place of a run directory: its rows, its name for a label.
+        let rows = dir.join("ars-hopper-seed3.csv");
+        std::fs::write(
+            &rows,
+            "iteration,env_steps,wall_time_s,eval_return\n1,10,0.1,7.5\n2,20,0.2,9\n",
+        )
+        .unwrap();
+        assert_eq!(
+            metric_curve(&rows, "eval_return").unwrap(),
+            vec![(10.0, 7.5), (20.0, 9.0)]
+        );
+        assert_eq!(dir_label(&rows), "ars-hopper");
+        assert!(metric_curve(&rows, "value_bias").is_err());
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -203,8 +203,19 @@ impl Metrics {
     /// # Errors
     /// A missing file or a cell that is not a number.
     pub fn load(dir: &Path) -> Result<Self> {
-        let path = dir.join(METRICS);
-        let text = std::fs::read_to_string(&path).map_err(CliError::io(&path))?;
+        Self::load_file(&dir.join(METRICS))
+    }
+
+    /// Reads a metrics file: `metrics.csv` or any CSV with a header row and numeric cells
+    /// (such as the evaluation rows committed under docs/results/).
+    ///
+    /// # Errors
+    /// A missing file or a cell that is not a number.
+    pub fn load_file(path: &Path) -> Result<Self> {
+        let name = path
+            .file_name()
+            .map_or_else(|| METRICS.into(), |n| n.to_string_lossy());
+        let text = std::fs::read_to_string(path).map_err(CliError::io(path))?;
         let mut lines = text.lines();
         let columns: Vec<String> = lines
             .next()
@@ -226,8 +237,8 @@ impl Metrics {
                     } else {
                         c.parse::<f64>().map(Some).map_err(|_| {
                             CliError::run_dir(
-                                dir,
-                                format!("{METRICS} line {}: `{c}` is not a number", n + 2),
+                                path,
+                                format!("{name} line {}: `{c}` is not a number", n + 2),
                             )
                         })
                     }
