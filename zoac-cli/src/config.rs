@@ -141,7 +141,100 @@ pub struct Overrides {
     pub checkpoint_every: Option<u64>,
 }
 
+/// The repository's task configs (`configs/*.toml`, built into the binary): the base of a run
+/// given `--env`, `--policy` or `--algo` without `--config`.
+const PRESETS: [(&str, &str); 16] = [
+    (
+        "zoac-idp-linear",
+        include_str!("../../configs/zoac-idp-linear.toml"),
+    ),
+    (
+        "zoac-idp-neural",
+        include_str!("../../configs/zoac-idp-neural.toml"),
+    ),
+    (
+        "zoac-hopper-linear",
+        include_str!("../../configs/zoac-hopper-linear.toml"),
+    ),
+    (
+        "zoac-hopper-neural",
+        include_str!("../../configs/zoac-hopper-neural.toml"),
+    ),
+    (
+        "zoac-halfcheetah-linear",
+        include_str!("../../configs/zoac-halfcheetah-linear.toml"),
+    ),
+    (
+        "zoac-halfcheetah-neural",
+        include_str!("../../configs/zoac-halfcheetah-neural.toml"),
+    ),
+    (
+        "zoac-ant-linear",
+        include_str!("../../configs/zoac-ant-linear.toml"),
+    ),
+    (
+        "zoac-ant-neural",
+        include_str!("../../configs/zoac-ant-neural.toml"),
+    ),
+    ("ars-idp", include_str!("../../configs/ars-idp.toml")),
+    ("ars-hopper", include_str!("../../configs/ars-hopper.toml")),
+    (
+        "ars-halfcheetah",
+        include_str!("../../configs/ars-halfcheetah.toml"),
+    ),
+    ("ars-ant", include_str!("../../configs/ars-ant.toml")),
+    ("es-idp", include_str!("../../configs/es-idp.toml")),
+    ("es-hopper", include_str!("../../configs/es-hopper.toml")),
+    (
+        "es-halfcheetah",
+        include_str!("../../configs/es-halfcheetah.toml"),
+    ),
+    ("es-ant", include_str!("../../configs/es-ant.toml")),
+];
+
+/// The short task name of the presets for a Gymnasium id.
+fn preset_task(env: &str) -> Option<&'static str> {
+    match env {
+        "InvertedDoublePendulum-v5" => Some("idp"),
+        "Hopper-v5" => Some("hopper"),
+        "HalfCheetah-v5" => Some("halfcheetah"),
+        "Ant-v5" => Some("ant"),
+        _ => None,
+    }
+}
+
 impl Overrides {
+    /// The config a run without `--config` starts from, before the overrides: for the paper's
+    /// four tasks, the repository's config of the task (`configs/<algo>-<task>[-linear|-neural].toml`;
+    /// for ZOAC the neural one when `--policy` is a network, `mlp` or `quantized-mlp`, else the
+    /// linear one), so that `--env HalfCheetah-v5 --policy mlp` trains with the paper's
+    /// HalfCheetah settings for networks; for other tasks [`RunConfig::default`].
+    ///
+    /// # Errors
+    /// A `--policy` spec that does not parse.
+    pub fn base(&self) -> Result<RunConfig> {
+        let env = self.env.as_deref().unwrap_or(DEFAULT_ENV);
+        let Some(task) = preset_task(env) else {
+            return Ok(RunConfig::default());
+        };
+        let network = match &self.policy {
+            Some(p) => matches!(
+                p.parse::<PolicySpec>()?,
+                PolicySpec::Mlp(_) | PolicySpec::QuantizedMlp(_)
+            ),
+            None => false,
+        };
+        let name = match self.algo.unwrap_or(Algo::Zoac) {
+            Algo::Zoac if network => format!("zoac-{task}-neural"),
+            Algo::Zoac => format!("zoac-{task}-linear"),
+            a => format!("{}-{task}", a.name()),
+        };
+        match PRESETS.iter().find(|p| p.0 == name) {
+            Some((n, text)) => RunConfig::from_toml(text, &format!("configs/{n}.toml (built in)")),
+            None => Ok(RunConfig::default()),
+        }
+    }
+
     /// Applies the overrides to `cfg`. `--algo` keeps the file's settings when it names the
     /// same algorithm, and takes the named algorithm's defaults otherwise.
     ///
@@ -371,6 +464,92 @@ mod tests {
         assert!(matches!(c.policy, PolicySpec::Mlp(ref m) if m.hidden == vec![64, 64]));
         assert!(matches!(c.train.algorithm, Algorithm::Es(ref e)
             if e.sigma == 0.02 && e.optimizer.lr == 0.01 && e.l2 == 0.005));
+    }
+
+    #[test]
+    fn runs_without_a_config_start_from_the_tasks_config() {
+        let base = |env: Option<&str>, policy: Option<&str>, algo: Option<Algo>| {
+            let o = Overrides {
+                env: env.map(str::to_string),
+                policy: policy.map(str::to_string),
+                algo,
+                ..Overrides::default()
+            };
+            let mut c = o.base().unwrap();
+            o.apply(&mut c).unwrap();
+            c
+        };
+        let file = |name: &str| RunConfig::load(&configs_dir().join(name)).unwrap();
+        assert_eq!(base(None, None, None), RunConfig::default());
+        assert_eq!(
+            base(Some("HalfCheetah-v5"), Some("mlp"), None),
+            file("zoac-halfcheetah-neural.toml")
+        );
+        assert_eq!(
+            base(Some("HalfCheetah-v5"), None, None),
+            file("zoac-halfcheetah-linear.toml")
+        );
+        assert_eq!(
+            base(Some("Ant-v5"), None, None),
+            file("zoac-ant-linear.toml")
+        );
+        assert_eq!(
+            base(
+                Some("InvertedDoublePendulum-v5"),
+                Some("mlp"),
+                Some(Algo::Zoac)
+            ),
+            file("zoac-idp-neural.toml")
+        );
+        assert_eq!(
+            base(None, Some("mlp"), None),
+            file("zoac-hopper-neural.toml")
+        );
+        assert_eq!(
+            base(Some("Hopper-v5"), None, Some(Algo::Ars)),
+            file("ars-hopper.toml")
+        );
+        assert_eq!(
+            base(Some("Ant-v5"), None, Some(Algo::Es)),
+            file("es-ant.toml")
+        );
+        // Other policies take the linear settings, with their own policy.
+        let t = base(Some("HalfCheetah-v5"), Some("toeplitz"), None);
+        assert_eq!(t.train, file("zoac-halfcheetah-linear.toml").train);
+        assert_eq!(t.policy.kind(), "toeplitz");
+        // A task without a config: the default run's settings on it.
+        let p = base(Some("Pendulum-v1"), None, None);
+        assert_eq!(p.env, "Pendulum-v1");
+        assert_eq!(p.train, RunConfig::default().train);
+        // Every built-in preset parses, and is the file of its name.
+        for (name, text) in PRESETS {
+            assert_eq!(
+                RunConfig::from_toml(text, name).unwrap(),
+                file(&format!("{name}.toml"))
+            );
+        }
+        // …and every task config of the repository is built in.
+        for entry in std::fs::read_dir(configs_dir()).unwrap() {
+            let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+            let stem = name.trim_end_matches(".toml");
+            if ["idp", "hopper", "halfcheetah", "ant"]
+                .iter()
+                .any(|t| stem.contains(&format!("-{t}")))
+            {
+                assert!(
+                    PRESETS.iter().any(|p| p.0 == stem),
+                    "{name} is not built in"
+                );
+            }
+        }
+        assert!(
+            Overrides {
+                policy: Some("nonsense".into()),
+                ..Overrides::default()
+            }
+            .base()
+            .is_err()
+        );
     }
 
     #[test]

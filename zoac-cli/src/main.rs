@@ -164,7 +164,10 @@ enum Command {
 /// `zoac train` flags.
 #[derive(Debug, clap::Args)]
 struct TrainArgs {
-    /// A TOML config (see configs/); flags override it.
+    /// A TOML config (see configs/); flags override it. Without it a run starts from the
+    /// repository's config for --env (InvertedDoublePendulum, Hopper, HalfCheetah or Ant -v5),
+    /// --algo and, for ZOAC, a linear or network --policy (built in); other tasks from the
+    /// default run's settings.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
     /// Task id (Gymnasium's, e.g. Hopper-v5).

@@ -82,7 +82,7 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
     }
     let mut base = shared_config(cluster, || match &req.config {
         Some(p) => RunConfig::load(p),
-        None => Ok(RunConfig::default()),
+        None => req.overrides.base(),
     })?;
     req.overrides.apply(&mut base)?;
     let seeds = if req.seeds.is_empty() {

@@ -384,6 +384,34 @@ hidden = [16]
 }
 
 #[test]
+fn a_task_without_a_config_trains_with_its_papers_settings() {
+    // --env and --policy without --config start from the task's config (built in).
+    let out = run_ok(zoac().args([
+        "train",
+        "--env",
+        "HalfCheetah-v5",
+        "--policy",
+        "mlp",
+        "--dry-run",
+    ]));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let want = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../configs/zoac-halfcheetah-neural.toml"),
+    )
+    .unwrap();
+    for key in [
+        "workers = 8",
+        "sigma = 0.06",
+        "layer_norm = true",
+        "minibatches = 12",
+    ] {
+        assert!(want.contains(key), "{key} not in the config file");
+        assert!(text.contains(key), "{key} not in\n{text}");
+    }
+}
+
+#[test]
 fn inspect_and_list() {
     let out = run_ok(zoac().args([
         "inspect",
