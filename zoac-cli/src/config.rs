@@ -86,7 +86,8 @@ impl Default for RunConfig {
 /// Critic minibatches of the default run (Hopper-v5, linear). Table 3's "batch size L = 4", read
 /// as 4 minibatches, leaves the critic behind: 3073.51 ± 261.50 over 5 seeds, against the paper's
 /// 3333.60. Over seeds 0–14, 20 minibatches of 64 reach 3084.13 ± 580.05 and 64 minibatches
-/// reach 3041.73 ± 575.59. 20 train about 10 % faster (docs/results.md, docs/performance.md).
+/// reach 3041.73 ± 575.59; over seeds 0–19, 3018.61 and 2847.99. 20 train about 10 % faster
+/// (docs/results.md, docs/performance.md).
 pub const HOPPER_LINEAR_MINIBATCHES: usize = 20;
 
 /// The algorithms, as `--algo` names them.
