@@ -246,20 +246,30 @@ fn main() {
         "GFLOP",
         "cpu"
     );
-    let fits = [
-        bench_fit(1, "Hopper L4", 11, 1280, 3, 4),
-        bench_fit(1, "Hopper", 11, 1280, 3, 20),
-        bench_fit(1, "Hopper L64", 11, 1280, 3, 64),
-        bench_fit(1, "HalfCheetah", 17, 1280, 3, 12),
-        bench_fit(1, "Ant", 105, 40960, 1, 28),
+    // (name, observation size, rows per iteration, epochs, minibatches); "Hopper" is the
+    // zoac command's default (20 minibatches).
+    let cases = [
+        ("Hopper L4", 11, 1280, 3, 4),
+        ("Hopper", 11, 1280, 3, 20),
+        ("Hopper L64", 11, 1280, 3, 64),
+        ("HalfCheetah", 17, 1280, 3, 12),
+        ("Ant", 105, 40960, 1, 28),
     ];
+    let fits: Vec<(&str, (f64, f64))> = cases
+        .iter()
+        .map(|&(n, obs, rows, epochs, mb)| (n, bench_fit(1, n, obs, rows, epochs, mb)))
+        .collect();
     // The same on a 2-thread pool: fit and values are data-parallel inside the critic
     // (bit-identical results); the on-CPU column is the calling thread's only.
-    bench_fit(2, "Hopper L4", 11, 1280, 3, 4);
-    bench_fit(2, "Hopper", 11, 1280, 3, 20);
-    bench_fit(2, "Hopper L64", 11, 1280, 3, 64);
-    bench_fit(2, "HalfCheetah", 17, 1280, 3, 12);
-    bench_fit(2, "Ant", 105, 40960, 1, 28);
+    for &(n, obs, rows, epochs, mb) in &cases {
+        bench_fit(2, n, obs, rows, epochs, mb);
+    }
+    let fit = |name: &str| {
+        fits.iter()
+            .find(|f| f.0 == name)
+            .map_or((0.0, 0.0), |f| f.1)
+    };
+    let (hopper, cheetah, ant) = (fit("Hopper"), fit("HalfCheetah"), fit("Ant"));
     println!();
     println!(
         "(c) nalgebra gemm (matrixmultiply) at the critic's shapes: median time; GFLOP/s on the median, best and on-CPU median"
@@ -304,12 +314,12 @@ fn main() {
     println!();
     println!(
         "critic fit GFLOP/s / G (f32 256×256×320), wall medians and on-CPU medians: Hopper (20 minibatches) {:.0} % / {:.0} %, HalfCheetah {:.0} % / {:.0} %, Ant {:.0} % / {:.0} %",
-        100.0 * fits[1].0 / g.0,
-        100.0 * fits[1].1 / g.1,
-        100.0 * fits[3].0 / g.0,
-        100.0 * fits[3].1 / g.1,
-        100.0 * fits[4].0 / g.0,
-        100.0 * fits[4].1 / g.1,
+        100.0 * hopper.0 / g.0,
+        100.0 * hopper.1 / g.1,
+        100.0 * cheetah.0 / g.0,
+        100.0 * cheetah.1 / g.1,
+        100.0 * ant.0 / g.0,
+        100.0 * ant.1 / g.1,
     );
     println!();
     println!("element-wise costs: wall median, best, on-CPU median");
