@@ -449,6 +449,14 @@ mod tests {
         assert_eq!(z("zoac-hopper-neural.toml"), (8, 10, 32, 0.04, 12, 3));
         assert_eq!(z("zoac-halfcheetah-neural.toml"), (8, 20, 16, 0.06, 12, 3));
         assert_eq!(z("zoac-ant-linear.toml"), (8, 20, 256, 0.02, 28, 1));
+        // Ant's "L = 28" is read as rows per minibatch for both policies (docs/results.md).
+        for name in ["zoac-ant-linear.toml", "zoac-ant-neural.toml"] {
+            let c = RunConfig::load(&configs_dir().join(name)).unwrap();
+            let Algorithm::Zoac(z) = c.train.algorithm else {
+                panic!("{name} is not zoac")
+            };
+            assert_eq!(z.critic.minibatch_size, Some(28), "{name}");
+        }
         let c = RunConfig::load(&configs_dir().join("ars-ant.toml")).unwrap();
         assert_eq!(
             c.train.algorithm,
