@@ -431,11 +431,15 @@ mod tests {
 
     #[test]
     fn table3_cells_in_the_configs() {
-        let z = |name: &str| {
+        let zoac = |name: &str| -> ZoacConfig {
             let c = RunConfig::load(&configs_dir().join(name)).unwrap();
             let Algorithm::Zoac(z) = c.train.algorithm else {
                 panic!("{name} is not zoac")
             };
+            z
+        };
+        let z = |name: &str| {
+            let z = zoac(name);
             (
                 z.workers,
                 z.rollout_len,
@@ -451,11 +455,7 @@ mod tests {
         assert_eq!(z("zoac-ant-linear.toml"), (8, 20, 256, 0.02, 28, 1));
         // Ant's "L = 28" is read as rows per minibatch for both policies (docs/results.md).
         for name in ["zoac-ant-linear.toml", "zoac-ant-neural.toml"] {
-            let c = RunConfig::load(&configs_dir().join(name)).unwrap();
-            let Algorithm::Zoac(z) = c.train.algorithm else {
-                panic!("{name} is not zoac")
-            };
-            assert_eq!(z.critic.minibatch_size, Some(28), "{name}");
+            assert_eq!(zoac(name).critic.minibatch_size, Some(28), "{name}");
         }
         let c = RunConfig::load(&configs_dir().join("ars-ant.toml")).unwrap();
         assert_eq!(
