@@ -17,6 +17,7 @@ pub mod dist;
 pub mod env;
 pub mod error;
 pub mod gae;
+pub mod init;
 pub mod mlp_critic;
 #[cfg(feature = "mpi")]
 pub mod mpi;
@@ -36,7 +37,7 @@ pub use critic::{Critic, FitReport};
 pub use dist::{Comm, SingleProcess};
 pub use env::{BoxSpace, Env, EnvFactory, EnvSnapshot, Step};
 pub use error::{Error, Result};
-pub use mlp_critic::{MlpCritic, MlpCriticConfig};
+pub use mlp_critic::{CriticInit, MlpCritic, MlpCriticConfig};
 pub use normalizer::ObsNormalizer;
 pub use optim::{Adam, AdamConfig};
 pub use policy::{Parameterized, Policy};

@@ -319,7 +319,34 @@ pub struct MlpCriticConfig {
     /// when episode ends make an iteration's row count vary.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub minibatch_size: Option<usize>,
+    /// How the weights are drawn: [`CriticInit::Uniform`] (the default) or
+    /// [`CriticInit::Orthogonal`], the ZOAC authors' critic.
+    #[serde(skip_serializing_if = "CriticInit::is_uniform")]
+    pub init: CriticInit,
 }
+
+/// The critic's initial weights ([`MlpCriticConfig::init`]; `init = "uniform"` or
+/// `"orthogonal"` in a config file).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CriticInit {
+    /// PyTorch's `nn.Linear` default: weights and biases `U(−1/√fan_in, 1/√fan_in)`.
+    #[default]
+    Uniform,
+    /// As the ZOAC authors' public critic: orthogonal weights (PyTorch's `orthogonal_`) with
+    /// gain 5/3 (PyTorch's gain for tanh) in the hidden layers and 1 in the linear output
+    /// layer, zero biases.
+    Orthogonal,
+}
+
+impl CriticInit {
+    fn is_uniform(&self) -> bool {
+        *self == CriticInit::Uniform
+    }
+}
+
+/// PyTorch's `calculate_gain("tanh")`, the hidden layers' gain under [`CriticInit::Orthogonal`].
+const TANH_GAIN: f64 = 5.0 / 3.0;
 
 impl Default for MlpCriticConfig {
     /// The paper's critic: (256, 256) tanh, Adam lr 3e-4, `M = 3`, `L = 4`.
@@ -330,6 +357,7 @@ impl Default for MlpCriticConfig {
             epochs: 3,
             minibatches: 4,
             minibatch_size: None,
+            init: CriticInit::Uniform,
         }
     }
 }
@@ -1128,8 +1156,9 @@ fn checked_layout(obs_dim: usize, hidden: &[usize]) -> Result<(Vec<Layer>, usize
 }
 
 impl<T: CriticScalar> MlpCritic<T> {
-    /// A freshly initialised critic over `obs_dim` inputs (PyTorch `nn.Linear` default init:
-    /// weights and biases `U(−1/√fan_in, 1/√fan_in)`, drawn from `rng`).
+    /// A freshly initialised critic over `obs_dim` inputs, its weights drawn from `rng` as
+    /// `config.init` says (by default PyTorch's `nn.Linear` init: weights and biases
+    /// `U(−1/√fan_in, 1/√fan_in)`).
     ///
     /// # Errors
     /// An invalid `config` or `obs_dim == 0`.
@@ -1137,11 +1166,29 @@ impl<T: CriticScalar> MlpCritic<T> {
         config.validate()?;
         let (layers, num) = checked_layout(obs_dim, &config.hidden)?;
         let mut params = Vec::with_capacity(num);
-        for layer in &layers {
-            // fan_in ≥ 1, so the bound is finite and positive.
-            let bound = 1.0 / (layer.fan_in as f64).sqrt();
-            for _ in 0..layer.len() {
-                params.push(T::of_f64(rng.random_range(-bound..bound)));
+        let last = layers.len().saturating_sub(1);
+        for (l, layer) in layers.iter().enumerate() {
+            match config.init {
+                CriticInit::Uniform => {
+                    // fan_in ≥ 1, so the bound is finite and positive.
+                    let bound = 1.0 / (layer.fan_in as f64).sqrt();
+                    for _ in 0..layer.len() {
+                        params.push(T::of_f64(rng.random_range(-bound..bound)));
+                    }
+                }
+                CriticInit::Orthogonal => {
+                    let gain = if l == last { 1.0 } else { TANH_GAIN };
+                    // Row-major `fan_out × fan_in` as PyTorch's weight, stored column-major.
+                    let mut w = vec![0.0; layer.w_len()];
+                    crate::init::orthogonal(&mut w, layer.fan_out, layer.fan_in, gain, rng);
+                    for c in 0..layer.fan_in {
+                        for r in 0..layer.fan_out {
+                            let x = w.get(r * layer.fan_in + c).copied().unwrap_or(0.0);
+                            params.push(T::of_f64(x));
+                        }
+                    }
+                    params.extend(std::iter::repeat_n(T::zero(), layer.fan_out));
+                }
             }
         }
         let adam = Adam::new(num, config.adam)?;
@@ -1817,6 +1864,65 @@ mod tests {
     }
 
     #[test]
+    fn orthogonal_init_is_the_authors_critic() {
+        let cfg = MlpCriticConfig {
+            init: CriticInit::Orthogonal,
+            ..MlpCriticConfig::default()
+        };
+        let c = MlpCritic::<f64>::new(11, &cfg, &mut rng(5)).unwrap();
+        assert_eq!(c.num_weights(), 11 * 256 + 256 + 256 * 256 + 256 + 256 + 1);
+        let gains = [5.0 / 3.0, 5.0 / 3.0, 1.0];
+        for (layer, gain) in c.layers.iter().zip(gains) {
+            let (rows, cols) = (layer.fan_out, layer.fan_in);
+            // Column-major `rows × cols`: entry (r, c) at r + c · rows.
+            let w = |r: usize, col: usize| c.params[layer.w + r + col * rows];
+            // Orthonormal rows (rows ≤ cols) or columns, times the gain: the Gram matrix of the
+            // shorter side is gain² · I.
+            let (k, n) = (rows.min(cols), rows.max(cols));
+            for i in 0..k {
+                for j in 0..k {
+                    let dot: f64 = (0..n)
+                        .map(|m| {
+                            if rows <= cols {
+                                w(i, m) * w(j, m)
+                            } else {
+                                w(m, i) * w(m, j)
+                            }
+                        })
+                        .sum();
+                    let want = if i == j { gain * gain } else { 0.0 };
+                    assert!((dot - want).abs() < 1e-9, "{i} {j} {dot}");
+                }
+            }
+            let b = &c.params[layer.w + layer.w_len()..layer.w + layer.len()];
+            assert!(b.iter().all(|&x| x == 0.0));
+        }
+        // Seeded: the same stream gives the same critic, another stream another one; f32 is the
+        // f64 critic rounded.
+        assert_eq!(
+            c.params,
+            MlpCritic::<f64>::new(11, &cfg, &mut rng(5)).unwrap().params
+        );
+        assert_ne!(
+            c.params,
+            MlpCritic::<f64>::new(11, &cfg, &mut rng(6)).unwrap().params
+        );
+        let c32 = MlpCritic::<f32>::new(11, &cfg, &mut rng(5)).unwrap();
+        assert!(
+            c.params
+                .iter()
+                .zip(&c32.params)
+                .all(|(a, b)| (*a as f32) == *b)
+        );
+        // Named in config files as `init = "orthogonal"`; the default is not written out.
+        let parsed: MlpCriticConfig = serde_json::from_str(r#"{"init": "orthogonal"}"#).unwrap();
+        assert_eq!(parsed.init, CriticInit::Orthogonal);
+        let written = serde_json::to_string(&MlpCriticConfig::default()).unwrap();
+        assert!(!written.contains("init"), "{written}");
+        assert!(serde_json::from_str::<MlpCriticConfig>(r#"{"init": "xavier"}"#).is_err());
+    }
+
+    #[test]
     fn fit_reduces_loss_on_smooth_target() {
         let (obs, targets) = data(512, 3, 7);
         let cfg = MlpCriticConfig {
@@ -1825,6 +1931,7 @@ mod tests {
             epochs: 3,
             minibatches: 8,
             minibatch_size: None,
+            init: CriticInit::Uniform,
         };
         let mut c = MlpCritic::<f32>::new(3, &cfg, &mut rng(8)).unwrap();
         let before = loss_of(&mut c, &obs, &targets);
@@ -2162,6 +2269,7 @@ mod tests {
             epochs: 50,
             minibatches: 1,
             minibatch_size: None,
+            init: CriticInit::Uniform,
         };
         let mut c = MlpCritic::<f32>::new(1, &cfg, &mut rng(22)).unwrap();
         let err = c.fit(&[0.5, -0.5], &[1.0, -1.0], &mut rng(23)).unwrap_err();
@@ -2232,6 +2340,7 @@ mod tests {
             epochs: 5,
             minibatches: 4,
             minibatch_size: None,
+            init: CriticInit::Uniform,
         };
         let mut c = MlpCritic::<f64>::new(2, &cfg, &mut rng(27)).unwrap();
         let mut r = rng(28);

@@ -91,6 +91,7 @@ fn config(seed: u64) -> TrainConfig {
                 epochs: 3,
                 minibatches: 4,
                 minibatch_size: None,
+                ..Default::default()
             },
             ..ZoacConfig::default()
         }),
