@@ -1,0 +1,42 @@
+#!/usr/bin/env python3
+"""How often a set of k seeds would meet a bar: each run's best evaluation return (the largest
+`eval_return` of its committed evaluation rows), their mean and sample std, and the share of
+all k-seed subsets whose mean reaches BAR.
+
+    python3 scripts/seed_subsets.py --k 5 --bar 3300 docs/results/table1/zoac-linear-hopper-seed*.csv ...
+
+Used in docs/results.md to compare the paper's 5-seed figures with ours over more seeds.
+Standard library only.
+"""
+import argparse
+import csv
+import itertools
+import os
+import statistics
+
+
+def best(path):
+    with open(path) as f:
+        return max(float(r["eval_return"]) for r in csv.DictReader(f) if r.get("eval_return"))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--k", type=int, default=5)
+    ap.add_argument("--bar", type=float, required=True)
+    ap.add_argument("csvs", nargs="+")
+    a = ap.parse_args()
+    vals = [best(p) for p in a.csvs]
+    for p, v in zip(a.csvs, vals):
+        print(f"{os.path.basename(p)}: {v:.2f}")
+    n = len(vals)
+    if n < max(a.k, 2):
+        raise SystemExit(f"need at least {max(a.k, 2)} runs, got {n}")
+    means = [sum(c) / a.k for c in itertools.combinations(vals, a.k)]
+    hit = sum(m >= a.bar for m in means)
+    print(f"{n} runs: mean {statistics.mean(vals):.2f} ± {statistics.stdev(vals):.2f}; "
+          f"{hit} of {len(means)} sets of {a.k} seeds ({100 * hit / len(means):.1f} %) have a mean ≥ {a.bar:g}")
+
+
+if __name__ == "__main__":
+    main()
