@@ -247,11 +247,13 @@ fn main() {
         "cpu"
     );
     // (name, observation size, rows per iteration, epochs, minibatches); "Hopper" is the
-    // zoac command's default (20 minibatches).
+    // zoac command's default (20 minibatches), "Hopper nn" the Hopper MLP config's critic
+    // (8 workers × 10 × 32 rows, minibatches of 214).
     let cases = [
         ("Hopper L4", 11, 1280, 3, 4),
         ("Hopper", 11, 1280, 3, 20),
         ("Hopper L64", 11, 1280, 3, 64),
+        ("Hopper nn", 11, 2560, 3, 12),
         ("HalfCheetah", 17, 1280, 3, 12),
         ("Ant", 105, 40960, 1, 28),
     ];
