@@ -875,6 +875,19 @@ fn priority() -> String {
     format!("nice {nice}, autogroup `{group}`")
 }
 
+/// The CPU's model name as `/proc/cpuinfo` gives it (the bench's figures depend on it).
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "CPU model unknown".into())
+}
+
 fn loadavg() -> String {
     std::fs::read_to_string("/proc/loadavg")
         .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
@@ -1386,10 +1399,18 @@ fn main() -> BoxResult<()> {
             .output()
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
             .unwrap_or_default();
+        let cpu = cpu_model();
+        let simd = if zoac::core::simd::available() {
+            "the critic's AVX-512 kernels in use"
+        } else {
+            "no AVX-512, so the critic's products run in `matrixmultiply` and its element-wise \
+             passes in the portable code"
+        };
         let body = format!(
             "Command: `cargo bench --bench throughput` (source: `benches/throughput.rs`, which \
              documents each measurement; `-- hopper` etc. runs a subset without writing here). \
-             Measured {date} at commit {commit}, on the 2-core development machine shared with \
+             Measured {date} at commit {commit}, on the 2-core development machine ({cpu}; \
+             {simd}) shared with \
              other builds and training runs (load average before / after: {load_before} / \
              {load_after}). Run with {prio}: on this machine every session is its own \
              autogroup and the CPU is shared between autogroups first, so without raising the \
