@@ -1769,7 +1769,7 @@ mod tests {
     /// blocks included) gives the same gradient, bit for bit, as through the strided view.
     #[test]
     fn transposed_weights_give_the_same_gradient() {
-        if !crate::simd::available() {
+        if crate::simd::skip_without_avx512() {
             return;
         }
         let (obs, targets) = data(20, 5, 7);
@@ -1793,7 +1793,7 @@ mod tests {
     /// no copies).
     #[test]
     fn simd_fit_equals_portable_fit() {
-        if !crate::simd::available() {
+        if crate::simd::skip_without_avx512() {
             return;
         }
         for minibatches in [64, 256, 13] {

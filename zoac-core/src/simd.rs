@@ -43,6 +43,21 @@ pub fn available() -> bool {
     })
 }
 
+/// For the tests that compare these kernels with the portable code: `true` (and a note on
+/// stderr) where the kernels cannot run, so that such a test returns without comparing
+/// anything and says so, instead of passing silently.
+#[cfg(test)]
+pub(crate) fn skip_without_avx512() -> bool {
+    if available() {
+        return false;
+    }
+    eprintln!(
+        "skipped: the AVX-512 kernels do not run here (no AVX-512 F on this CPU, or ZOAC_SIMD=0), \
+         so there is nothing to compare them with"
+    );
+    true
+}
+
 /// AVX-512 F on this CPU.
 fn detected() -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -1011,8 +1026,7 @@ mod tests {
     /// narrow column tiles, inner dimensions over one `KC` block, and strided (transposed) `B`.
     #[test]
     fn gemm_equals_matrixmultiply_bit_for_bit() {
-        if !available() {
-            eprintln!("no AVX-512 F on this CPU: the kernel never runs; nothing to compare");
+        if skip_without_avx512() {
             return;
         }
         let shapes: &[(usize, usize, usize)] = &[
@@ -1071,7 +1085,7 @@ mod tests {
 
     #[test]
     fn transpose_moves_every_element() {
-        if !available() {
+        if skip_without_avx512() {
             return;
         }
         for &(rows, cols) in &[
@@ -1106,7 +1120,7 @@ mod tests {
     /// of every length from 1 to 40 (the masked tail) as well as the critic's 256.
     #[test]
     fn bias_tanh_equals_the_portable_loop_bit_for_bit() {
-        if !available() {
+        if skip_without_avx512() {
             return;
         }
         let portable = |z: &mut [f32], b: &[f32]| {
@@ -1175,7 +1189,7 @@ mod tests {
     #[test]
     fn adam_equals_the_portable_update_bit_for_bit() {
         use crate::optim::{Adam, AdamConfig};
-        if !available() {
+        if skip_without_avx512() {
             return;
         }
         let step_of = |k: crate::optim::AdamKernel<f32>| AdamStep::of(&k);
@@ -1282,7 +1296,7 @@ mod tests {
     /// step, then the transpose, bit for bit (the critic's `δ Aᵀ` operands and layouts).
     #[test]
     fn grad_adam_equals_product_then_step() {
-        if !available() {
+        if skip_without_avx512() {
             return;
         }
         let k = AdamStep {
@@ -1362,7 +1376,7 @@ mod tests {
 
     #[test]
     fn gemm_refuses_operands_that_do_not_cover() {
-        if !available() {
+        if skip_without_avx512() {
             return;
         }
         let a = vec![1.0; 20];
