@@ -1403,8 +1403,8 @@ fn main() -> BoxResult<()> {
         let simd = if zoac::core::simd::available() {
             "the critic's AVX-512 kernels in use"
         } else {
-            "no AVX-512, so the critic's products run in `matrixmultiply` and its element-wise \
-             passes in the portable code"
+            "the critic's AVX-512 kernels not in use (no AVX-512 F, or `ZOAC_SIMD=0`), so its \
+             products run in `matrixmultiply` and its element-wise passes in the portable code"
         };
         let body = format!(
             "Command: `cargo bench --bench throughput` (source: `benches/throughput.rs`, which \
