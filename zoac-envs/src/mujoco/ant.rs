@@ -1,8 +1,10 @@
 //! Ant-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, check_range, check_scale, need, size};
-use super::hopper::{normal, uniform};
+use super::env::{
+    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_range, check_scale,
+    need, size,
+};
 use crate::error::EnvError;
 use crate::numpy::{ctrl_cost, sum_f64};
 use mujoco_rs::wrappers::MjModel;
@@ -138,15 +140,7 @@ impl Task for Ant {
     type Config = AntConfig;
     const ID: &'static str = "Ant-v5";
 
-    fn xml_file(c: &AntConfig) -> &str {
-        &c.xml_file
-    }
-    fn frame_skip(c: &AntConfig) -> usize {
-        c.frame_skip
-    }
-    fn max_episode_steps(c: &AntConfig) -> Option<usize> {
-        c.max_episode_steps
-    }
+    config_accessors!(AntConfig);
     fn validate(c: &AntConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -175,9 +169,6 @@ impl Task for Ant {
             nbody,
         })
     }
-    fn config(&self) -> &AntConfig {
-        &self.config
-    }
     fn obs_dim(&self) -> usize {
         let c = &self.config;
         let skip = if c.exclude_current_positions_from_observation {
@@ -198,13 +189,13 @@ impl Task for Ant {
         qpos: &mut [f64],
         qvel: &mut [f64],
     ) -> Result<(), EnvError> {
-        let s = self.config.reset_noise_scale;
-        for q in qpos.iter_mut() {
-            *q += uniform(rng, -s, s);
-        }
-        for v in qvel.iter_mut() {
-            *v += s * normal(rng);
-        }
+        add_reset_noise(
+            rng,
+            self.config.reset_noise_scale,
+            VelNoise::Normal,
+            qpos,
+            qvel,
+        );
         Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {

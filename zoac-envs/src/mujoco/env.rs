@@ -5,7 +5,7 @@ use super::Data;
 use crate::error::{EnvError, check_finite, check_len};
 use crate::registry::{DynEnvFactory, decode_config};
 use mujoco_rs::wrappers::{MjData, MjModel};
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::fmt::Debug;
@@ -81,6 +81,61 @@ pub trait Task: Clone + Debug + Send + Sync + Sized + 'static {
 /// Reads a size of the model as `usize`.
 pub(crate) fn size(n: i64) -> usize {
     usize::try_from(n).unwrap_or(0)
+}
+
+/// `low + (high − low) · u`, u uniform in [0, 1) with 53 bits (numpy's `uniform` formula).
+#[inline]
+pub(crate) fn uniform(rng: &mut ZRng, low: f64, high: f64) -> f64 {
+    let u: f64 = rng.random();
+    low + (high - low) * u
+}
+
+/// A standard normal draw.
+#[inline]
+pub(crate) fn normal(rng: &mut ZRng) -> f64 {
+    rng.sample(rand_distr::StandardNormal)
+}
+
+/// How a task draws its reset velocities (Gymnasium v5): `U(−s, s)` or `s · N(0, 1)`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum VelNoise {
+    /// `qvel += U(−s, s)` (Hopper, Walker2d, Swimmer, Humanoid, InvertedPendulum).
+    Uniform,
+    /// `qvel += s · N(0, 1)` (HalfCheetah, Ant, InvertedDoublePendulum).
+    Normal,
+}
+
+/// The reset noise most tasks share: `qpos += U(−s, s)` entry by entry, then `qvel` as `vel`
+/// says, in that draw order (the order fixes which draws go where, so it is part of the task).
+pub(crate) fn add_reset_noise(
+    rng: &mut ZRng,
+    s: f64,
+    vel: VelNoise,
+    qpos: &mut [f64],
+    qvel: &mut [f64],
+) {
+    for q in qpos.iter_mut() {
+        *q += uniform(rng, -s, s);
+    }
+    for v in qvel.iter_mut() {
+        *v += match vel {
+            VelNoise::Uniform => uniform(rng, -s, s),
+            VelNoise::Normal => s * normal(rng),
+        };
+    }
+}
+
+/// Writes `qpos[skip..]` and then `qvel` (each entry clipped to `±clip` if given) to the front of
+/// `obs`, the observation of the planar tasks.
+pub(crate) fn observe_qpos_qvel(d: &Data, skip: usize, vel_clip: Option<f64>, obs: &mut [f64]) {
+    let pos = d.qpos().iter().skip(skip).copied();
+    let vel = d
+        .qvel()
+        .iter()
+        .map(|&v| vel_clip.map_or(v, |c| v.clamp(-c, c)));
+    for (o, v) in obs.iter_mut().zip(pos.chain(vel)) {
+        *o = v;
+    }
 }
 
 /// Checks a model size against what a task indexes.

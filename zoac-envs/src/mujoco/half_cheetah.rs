@@ -1,8 +1,10 @@
 //! HalfCheetah-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, check_scale, need, size};
-use super::hopper::{normal, uniform};
+use super::env::{
+    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_scale, need,
+    observe_qpos_qvel, size,
+};
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
 use mujoco_rs::wrappers::MjModel;
@@ -92,15 +94,7 @@ impl Task for HalfCheetah {
     type Config = HalfCheetahConfig;
     const ID: &'static str = "HalfCheetah-v5";
 
-    fn xml_file(c: &HalfCheetahConfig) -> &str {
-        &c.xml_file
-    }
-    fn frame_skip(c: &HalfCheetahConfig) -> usize {
-        c.frame_skip
-    }
-    fn max_episode_steps(c: &HalfCheetahConfig) -> Option<usize> {
-        c.max_episode_steps
-    }
+    config_accessors!(HalfCheetahConfig);
     fn validate(c: &HalfCheetahConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -116,9 +110,6 @@ impl Task for HalfCheetah {
             nv,
         })
     }
-    fn config(&self) -> &HalfCheetahConfig {
-        &self.config
-    }
     fn obs_dim(&self) -> usize {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
         self.nq - skip + self.nv
@@ -129,13 +120,13 @@ impl Task for HalfCheetah {
         qpos: &mut [f64],
         qvel: &mut [f64],
     ) -> Result<(), EnvError> {
-        let s = self.config.reset_noise_scale;
-        for q in qpos.iter_mut() {
-            *q += uniform(rng, -s, s);
-        }
-        for v in qvel.iter_mut() {
-            *v += s * normal(rng);
-        }
+        add_reset_noise(
+            rng,
+            self.config.reset_noise_scale,
+            VelNoise::Normal,
+            qpos,
+            qvel,
+        );
         Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {
@@ -143,10 +134,7 @@ impl Task for HalfCheetah {
     }
     fn observe(&self, d: &Data, obs: &mut [f64]) {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
-        let pos = d.qpos().iter().skip(skip);
-        for (o, v) in obs.iter_mut().zip(pos.chain(d.qvel())) {
-            *o = *v;
-        }
+        observe_qpos_qvel(d, skip, None, obs);
     }
     fn outcome(&self, d: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool) {
         let c = &self.config;

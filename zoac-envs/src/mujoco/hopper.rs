@@ -1,11 +1,13 @@
 //! Hopper-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, check_range, check_scale, need, size};
+use super::env::{
+    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_range, check_scale,
+    need, observe_qpos_qvel, size,
+};
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
 use mujoco_rs::wrappers::MjModel;
-use rand::RngExt;
 use serde::{Deserialize, Serialize};
 use zoac_core::seed::ZRng;
 
@@ -136,15 +138,7 @@ impl Task for Hopper {
     type Config = HopperConfig;
     const ID: &'static str = "Hopper-v5";
 
-    fn xml_file(c: &HopperConfig) -> &str {
-        &c.xml_file
-    }
-    fn frame_skip(c: &HopperConfig) -> usize {
-        c.frame_skip
-    }
-    fn max_episode_steps(c: &HopperConfig) -> Option<usize> {
-        c.max_episode_steps
-    }
+    config_accessors!(HopperConfig);
     fn validate(c: &HopperConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -165,9 +159,6 @@ impl Task for Hopper {
             nv,
         })
     }
-    fn config(&self) -> &HopperConfig {
-        &self.config
-    }
     fn obs_dim(&self) -> usize {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
         self.nq - skip + self.nv
@@ -178,13 +169,13 @@ impl Task for Hopper {
         qpos: &mut [f64],
         qvel: &mut [f64],
     ) -> Result<(), EnvError> {
-        let s = self.config.reset_noise_scale;
-        for q in qpos.iter_mut() {
-            *q += uniform(rng, -s, s);
-        }
-        for v in qvel.iter_mut() {
-            *v += uniform(rng, -s, s);
-        }
+        add_reset_noise(
+            rng,
+            self.config.reset_noise_scale,
+            VelNoise::Uniform,
+            qpos,
+            qvel,
+        );
         Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {
@@ -192,11 +183,7 @@ impl Task for Hopper {
     }
     fn observe(&self, d: &Data, obs: &mut [f64]) {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
-        let pos = d.qpos().iter().skip(skip).copied();
-        let vel = d.qvel().iter().map(|v| v.clamp(-10.0, 10.0));
-        for (o, v) in obs.iter_mut().zip(pos.chain(vel)) {
-            *o = v;
-        }
+        observe_qpos_qvel(d, skip, Some(10.0), obs);
     }
     fn outcome(&self, d: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool) {
         let c = &self.config;
@@ -208,17 +195,4 @@ impl Task for Hopper {
         let reward = (forward + survive) - ctrl_cost(c.ctrl_cost_weight, action);
         (reward, !healthy && c.terminate_when_unhealthy)
     }
-}
-
-/// `low + (high − low) · u`, u uniform in [0, 1) with 53 bits (numpy's `uniform` formula).
-#[inline]
-pub(crate) fn uniform(rng: &mut ZRng, low: f64, high: f64) -> f64 {
-    let u: f64 = rng.random();
-    low + (high - low) * u
-}
-
-/// A standard normal draw.
-#[inline]
-pub(crate) fn normal(rng: &mut ZRng) -> f64 {
-    rng.sample(rand_distr::StandardNormal)
 }

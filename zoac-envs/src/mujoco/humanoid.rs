@@ -1,8 +1,10 @@
 //! Humanoid-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, check_range, check_scale, need, size};
-use super::hopper::uniform;
+use super::env::{
+    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_range, check_scale,
+    need, size,
+};
 use crate::error::EnvError;
 use crate::numpy::{sum_f64, sum_of_squares};
 use mujoco_rs::wrappers::MjModel;
@@ -140,15 +142,7 @@ impl Task for Humanoid {
     type Config = HumanoidConfig;
     const ID: &'static str = "Humanoid-v5";
 
-    fn xml_file(c: &HumanoidConfig) -> &str {
-        &c.xml_file
-    }
-    fn frame_skip(c: &HumanoidConfig) -> usize {
-        c.frame_skip
-    }
-    fn max_episode_steps(c: &HumanoidConfig) -> Option<usize> {
-        c.max_episode_steps
-    }
+    config_accessors!(HumanoidConfig);
     fn validate(c: &HumanoidConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -182,9 +176,6 @@ impl Task for Humanoid {
             total_mass,
         })
     }
-    fn config(&self) -> &HumanoidConfig {
-        &self.config
-    }
     fn obs_dim(&self) -> usize {
         let c = &self.config;
         let skip = if c.exclude_current_positions_from_observation {
@@ -214,13 +205,13 @@ impl Task for Humanoid {
         qpos: &mut [f64],
         qvel: &mut [f64],
     ) -> Result<(), EnvError> {
-        let s = self.config.reset_noise_scale;
-        for q in qpos.iter_mut() {
-            *q += uniform(rng, -s, s);
-        }
-        for v in qvel.iter_mut() {
-            *v += uniform(rng, -s, s);
-        }
+        add_reset_noise(
+            rng,
+            self.config.reset_noise_scale,
+            VelNoise::Uniform,
+            qpos,
+            qvel,
+        );
         Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {

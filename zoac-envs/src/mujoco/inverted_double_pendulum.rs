@@ -1,8 +1,9 @@
 //! InvertedDoublePendulum-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, check_scale, need, size};
-use super::hopper::{normal, uniform};
+use super::env::{
+    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_scale, need, size,
+};
 use crate::error::EnvError;
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
@@ -84,15 +85,7 @@ impl Task for InvertedDoublePendulum {
     type Config = InvertedDoublePendulumConfig;
     const ID: &'static str = "InvertedDoublePendulum-v5";
 
-    fn xml_file(c: &InvertedDoublePendulumConfig) -> &str {
-        &c.xml_file
-    }
-    fn frame_skip(c: &InvertedDoublePendulumConfig) -> usize {
-        c.frame_skip
-    }
-    fn max_episode_steps(c: &InvertedDoublePendulumConfig) -> Option<usize> {
-        c.max_episode_steps
-    }
+    config_accessors!(InvertedDoublePendulumConfig);
     fn validate(c: &InvertedDoublePendulumConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("healthy_reward", c.healthy_reward)?;
@@ -109,9 +102,6 @@ impl Task for InvertedDoublePendulum {
             nv,
         })
     }
-    fn config(&self) -> &InvertedDoublePendulumConfig {
-        &self.config
-    }
     fn obs_dim(&self) -> usize {
         1 + 2 * (self.nq - 1) + self.nv + 1
     }
@@ -121,13 +111,13 @@ impl Task for InvertedDoublePendulum {
         qpos: &mut [f64],
         qvel: &mut [f64],
     ) -> Result<(), EnvError> {
-        let s = self.config.reset_noise_scale;
-        for q in qpos.iter_mut() {
-            *q += uniform(rng, -s, s);
-        }
-        for v in qvel.iter_mut() {
-            *v += normal(rng) * s;
-        }
+        add_reset_noise(
+            rng,
+            self.config.reset_noise_scale,
+            VelNoise::Normal,
+            qpos,
+            qvel,
+        );
         Ok(())
     }
     fn vel_pos(&self, _d: &Data) -> [f64; 2] {

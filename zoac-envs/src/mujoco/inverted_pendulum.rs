@@ -1,8 +1,7 @@
 //! InvertedPendulum-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_scale, need, size};
-use super::hopper::uniform;
+use super::env::{Task, VelNoise, add_reset_noise, check_common, check_scale, need, size};
 use crate::error::EnvError;
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
@@ -82,15 +81,7 @@ impl Task for InvertedPendulum {
     type Config = InvertedPendulumConfig;
     const ID: &'static str = "InvertedPendulum-v5";
 
-    fn xml_file(c: &InvertedPendulumConfig) -> &str {
-        &c.xml_file
-    }
-    fn frame_skip(c: &InvertedPendulumConfig) -> usize {
-        c.frame_skip
-    }
-    fn max_episode_steps(c: &InvertedPendulumConfig) -> Option<usize> {
-        c.max_episode_steps
-    }
+    config_accessors!(InvertedPendulumConfig);
     fn validate(c: &InvertedPendulumConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_scale("reset_noise_scale", c.reset_noise_scale)
@@ -104,9 +95,6 @@ impl Task for InvertedPendulum {
             nv,
         })
     }
-    fn config(&self) -> &InvertedPendulumConfig {
-        &self.config
-    }
     fn obs_dim(&self) -> usize {
         self.nq + self.nv
     }
@@ -116,13 +104,13 @@ impl Task for InvertedPendulum {
         qpos: &mut [f64],
         qvel: &mut [f64],
     ) -> Result<(), EnvError> {
-        let s = self.config.reset_noise_scale;
-        for q in qpos.iter_mut() {
-            *q += uniform(rng, -s, s);
-        }
-        for v in qvel.iter_mut() {
-            *v += uniform(rng, -s, s);
-        }
+        add_reset_noise(
+            rng,
+            self.config.reset_noise_scale,
+            VelNoise::Uniform,
+            qpos,
+            qvel,
+        );
         Ok(())
     }
     fn vel_pos(&self, _d: &Data) -> [f64; 2] {

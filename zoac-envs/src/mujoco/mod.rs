@@ -46,6 +46,25 @@ macro_rules! task_constructors {
     };
 }
 
+/// The [`Task`] methods that only read the config: `xml_file`, `frame_skip`,
+/// `max_episode_steps` (fields every task config has) and `config` (the task's `config` field).
+macro_rules! config_accessors {
+    ($config:ty) => {
+        fn xml_file(c: &$config) -> &str {
+            &c.xml_file
+        }
+        fn frame_skip(c: &$config) -> usize {
+            c.frame_skip
+        }
+        fn max_episode_steps(c: &$config) -> Option<usize> {
+            c.max_episode_steps
+        }
+        fn config(&self) -> &$config {
+            &self.config
+        }
+    };
+}
+
 mod env;
 mod setup;
 

@@ -1,8 +1,7 @@
 //! Reacher-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, need, size};
-use super::hopper::uniform;
+use super::env::{Task, check_common, check_finite_field, need, size, uniform};
 use crate::error::EnvError;
 use crate::numpy::{all_f32, norm, sum_f32, sum_of_squares};
 use mujoco_rs::wrappers::MjModel;
@@ -96,15 +95,7 @@ impl Task for Reacher {
     type Config = ReacherConfig;
     const ID: &'static str = "Reacher-v5";
 
-    fn xml_file(c: &ReacherConfig) -> &str {
-        &c.xml_file
-    }
-    fn frame_skip(c: &ReacherConfig) -> usize {
-        c.frame_skip
-    }
-    fn max_episode_steps(c: &ReacherConfig) -> Option<usize> {
-        c.max_episode_steps
-    }
+    config_accessors!(ReacherConfig);
     fn validate(c: &ReacherConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("reward_dist_weight", c.reward_dist_weight)?;
@@ -128,9 +119,6 @@ impl Task for Reacher {
             fingertip: body("fingertip")?,
             target: body("target")?,
         })
-    }
-    fn config(&self) -> &ReacherConfig {
-        &self.config
     }
     fn obs_dim(&self) -> usize {
         4 + (self.nq - 2) + 2 + 2

@@ -1,8 +1,10 @@
 //! Swimmer-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, check_scale, need, size};
-use super::hopper::uniform;
+use super::env::{
+    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_scale, need,
+    observe_qpos_qvel, size,
+};
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
 use mujoco_rs::wrappers::MjModel;
@@ -91,15 +93,7 @@ impl Task for Swimmer {
     type Config = SwimmerConfig;
     const ID: &'static str = "Swimmer-v5";
 
-    fn xml_file(c: &SwimmerConfig) -> &str {
-        &c.xml_file
-    }
-    fn frame_skip(c: &SwimmerConfig) -> usize {
-        c.frame_skip
-    }
-    fn max_episode_steps(c: &SwimmerConfig) -> Option<usize> {
-        c.max_episode_steps
-    }
+    config_accessors!(SwimmerConfig);
     fn validate(c: &SwimmerConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -115,9 +109,6 @@ impl Task for Swimmer {
             nv,
         })
     }
-    fn config(&self) -> &SwimmerConfig {
-        &self.config
-    }
     fn obs_dim(&self) -> usize {
         let skip = if self.config.exclude_current_positions_from_observation {
             2
@@ -132,13 +123,13 @@ impl Task for Swimmer {
         qpos: &mut [f64],
         qvel: &mut [f64],
     ) -> Result<(), EnvError> {
-        let s = self.config.reset_noise_scale;
-        for q in qpos.iter_mut() {
-            *q += uniform(rng, -s, s);
-        }
-        for v in qvel.iter_mut() {
-            *v += uniform(rng, -s, s);
-        }
+        add_reset_noise(
+            rng,
+            self.config.reset_noise_scale,
+            VelNoise::Uniform,
+            qpos,
+            qvel,
+        );
         Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {
@@ -154,10 +145,7 @@ impl Task for Swimmer {
         } else {
             0
         };
-        let pos = d.qpos().iter().skip(skip);
-        for (o, v) in obs.iter_mut().zip(pos.chain(d.qvel())) {
-            *o = *v;
-        }
+        observe_qpos_qvel(d, skip, None, obs);
     }
     fn outcome(&self, d: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool) {
         let c = &self.config;

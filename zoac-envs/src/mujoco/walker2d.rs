@@ -1,8 +1,10 @@
 //! Walker2d-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, check_range, check_scale, need, size};
-use super::hopper::uniform;
+use super::env::{
+    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_range, check_scale,
+    need, observe_qpos_qvel, size,
+};
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
 use mujoco_rs::wrappers::MjModel;
@@ -113,15 +115,7 @@ impl Task for Walker2d {
     type Config = Walker2dConfig;
     const ID: &'static str = "Walker2d-v5";
 
-    fn xml_file(c: &Walker2dConfig) -> &str {
-        &c.xml_file
-    }
-    fn frame_skip(c: &Walker2dConfig) -> usize {
-        c.frame_skip
-    }
-    fn max_episode_steps(c: &Walker2dConfig) -> Option<usize> {
-        c.max_episode_steps
-    }
+    config_accessors!(Walker2dConfig);
     fn validate(c: &Walker2dConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -140,9 +134,6 @@ impl Task for Walker2d {
             nv,
         })
     }
-    fn config(&self) -> &Walker2dConfig {
-        &self.config
-    }
     fn obs_dim(&self) -> usize {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
         self.nq - skip + self.nv
@@ -153,13 +144,13 @@ impl Task for Walker2d {
         qpos: &mut [f64],
         qvel: &mut [f64],
     ) -> Result<(), EnvError> {
-        let s = self.config.reset_noise_scale;
-        for q in qpos.iter_mut() {
-            *q += uniform(rng, -s, s);
-        }
-        for v in qvel.iter_mut() {
-            *v += uniform(rng, -s, s);
-        }
+        add_reset_noise(
+            rng,
+            self.config.reset_noise_scale,
+            VelNoise::Uniform,
+            qpos,
+            qvel,
+        );
         Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {
@@ -167,11 +158,7 @@ impl Task for Walker2d {
     }
     fn observe(&self, d: &Data, obs: &mut [f64]) {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
-        let pos = d.qpos().iter().skip(skip).copied();
-        let vel = d.qvel().iter().map(|v| v.clamp(-10.0, 10.0));
-        for (o, v) in obs.iter_mut().zip(pos.chain(vel)) {
-            *o = v;
-        }
+        observe_qpos_qvel(d, skip, Some(10.0), obs);
     }
     fn outcome(&self, d: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool) {
         let c = &self.config;
