@@ -1,15 +1,11 @@
 //! Ant-v5.
 
 use super::Data;
-use super::env::{
-    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_range, check_scale,
-    need, size,
-};
+use super::env::{Task, check_common, check_finite_field, check_range, check_scale, need, size};
 use crate::error::EnvError;
 use crate::numpy::{ctrl_cost, sum_f64};
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
-use zoac_core::seed::ZRng;
 
 /// Constructor arguments of [Ant-v5](Ant), with Gymnasium's v5 defaults.
 ///
@@ -140,7 +136,7 @@ impl Task for Ant {
     type Config = AntConfig;
     const ID: &'static str = "Ant-v5";
 
-    config_accessors!(AntConfig);
+    config_accessors!(AntConfig, reset_noise = Normal);
     fn validate(c: &AntConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -182,21 +178,6 @@ impl Task for Ant {
             0
         };
         self.nq - skip + self.nv + cf
-    }
-    fn reset_noise(
-        &self,
-        rng: &mut ZRng,
-        qpos: &mut [f64],
-        qvel: &mut [f64],
-    ) -> Result<(), EnvError> {
-        add_reset_noise(
-            rng,
-            self.config.reset_noise_scale,
-            VelNoise::Normal,
-            qpos,
-            qvel,
-        );
-        Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {
         let p = d

@@ -2,14 +2,12 @@
 
 use super::Data;
 use super::env::{
-    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_scale, need,
-    observe_qpos_qvel, size,
+    Task, check_common, check_finite_field, check_scale, need, observe_qpos_qvel, size,
 };
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
-use zoac_core::seed::ZRng;
 
 /// Constructor arguments of [HalfCheetah-v5](HalfCheetah), with Gymnasium's v5 defaults.
 ///
@@ -94,7 +92,7 @@ impl Task for HalfCheetah {
     type Config = HalfCheetahConfig;
     const ID: &'static str = "HalfCheetah-v5";
 
-    config_accessors!(HalfCheetahConfig);
+    config_accessors!(HalfCheetahConfig, reset_noise = Normal);
     fn validate(c: &HalfCheetahConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -113,21 +111,6 @@ impl Task for HalfCheetah {
     fn obs_dim(&self) -> usize {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
         self.nq - skip + self.nv
-    }
-    fn reset_noise(
-        &self,
-        rng: &mut ZRng,
-        qpos: &mut [f64],
-        qvel: &mut [f64],
-    ) -> Result<(), EnvError> {
-        add_reset_noise(
-            rng,
-            self.config.reset_noise_scale,
-            VelNoise::Normal,
-            qpos,
-            qvel,
-        );
-        Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {
         [d.qpos().first().copied().unwrap_or(0.0), 0.0]

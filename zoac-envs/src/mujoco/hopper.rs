@@ -2,14 +2,12 @@
 
 use super::Data;
 use super::env::{
-    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_range, check_scale,
-    need, observe_qpos_qvel, size,
+    Task, check_common, check_finite_field, check_range, check_scale, need, observe_qpos_qvel, size,
 };
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
-use zoac_core::seed::ZRng;
 
 /// Constructor arguments of [Hopper-v5](Hopper), with Gymnasium's v5 defaults.
 ///
@@ -138,7 +136,7 @@ impl Task for Hopper {
     type Config = HopperConfig;
     const ID: &'static str = "Hopper-v5";
 
-    config_accessors!(HopperConfig);
+    config_accessors!(HopperConfig, reset_noise = Uniform);
     fn validate(c: &HopperConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -162,21 +160,6 @@ impl Task for Hopper {
     fn obs_dim(&self) -> usize {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
         self.nq - skip + self.nv
-    }
-    fn reset_noise(
-        &self,
-        rng: &mut ZRng,
-        qpos: &mut [f64],
-        qvel: &mut [f64],
-    ) -> Result<(), EnvError> {
-        add_reset_noise(
-            rng,
-            self.config.reset_noise_scale,
-            VelNoise::Uniform,
-            qpos,
-            qvel,
-        );
-        Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {
         [d.qpos().first().copied().unwrap_or(0.0), 0.0]

@@ -1,15 +1,11 @@
 //! Humanoid-v5.
 
 use super::Data;
-use super::env::{
-    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_range, check_scale,
-    need, size,
-};
+use super::env::{Task, check_common, check_finite_field, check_range, check_scale, need, size};
 use crate::error::EnvError;
 use crate::numpy::{sum_f64, sum_of_squares};
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
-use zoac_core::seed::ZRng;
 
 /// Constructor arguments of [Humanoid-v5](Humanoid), with Gymnasium's v5 defaults.
 ///
@@ -142,7 +138,7 @@ impl Task for Humanoid {
     type Config = HumanoidConfig;
     const ID: &'static str = "Humanoid-v5";
 
-    config_accessors!(HumanoidConfig);
+    config_accessors!(HumanoidConfig, reset_noise = Uniform);
     fn validate(c: &HumanoidConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -198,21 +194,6 @@ impl Task for Humanoid {
             n += rows * 6;
         }
         n
-    }
-    fn reset_noise(
-        &self,
-        rng: &mut ZRng,
-        qpos: &mut [f64],
-        qvel: &mut [f64],
-    ) -> Result<(), EnvError> {
-        add_reset_noise(
-            rng,
-            self.config.reset_noise_scale,
-            VelNoise::Uniform,
-            qpos,
-            qvel,
-        );
-        Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {
         let mut num = [0.0f64; 2];

@@ -1,13 +1,10 @@
 //! InvertedDoublePendulum-v5.
 
 use super::Data;
-use super::env::{
-    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_scale, need, size,
-};
+use super::env::{Task, check_common, check_finite_field, check_scale, need, size};
 use crate::error::EnvError;
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
-use zoac_core::seed::ZRng;
 
 /// Constructor arguments of [InvertedDoublePendulum-v5](InvertedDoublePendulum), with
 /// Gymnasium's v5 defaults.
@@ -85,7 +82,7 @@ impl Task for InvertedDoublePendulum {
     type Config = InvertedDoublePendulumConfig;
     const ID: &'static str = "InvertedDoublePendulum-v5";
 
-    config_accessors!(InvertedDoublePendulumConfig);
+    config_accessors!(InvertedDoublePendulumConfig, reset_noise = Normal);
     fn validate(c: &InvertedDoublePendulumConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("healthy_reward", c.healthy_reward)?;
@@ -104,21 +101,6 @@ impl Task for InvertedDoublePendulum {
     }
     fn obs_dim(&self) -> usize {
         1 + 2 * (self.nq - 1) + self.nv + 1
-    }
-    fn reset_noise(
-        &self,
-        rng: &mut ZRng,
-        qpos: &mut [f64],
-        qvel: &mut [f64],
-    ) -> Result<(), EnvError> {
-        add_reset_noise(
-            rng,
-            self.config.reset_noise_scale,
-            VelNoise::Normal,
-            qpos,
-            qvel,
-        );
-        Ok(())
     }
     fn vel_pos(&self, _d: &Data) -> [f64; 2] {
         [0.0; 2]

@@ -1,11 +1,10 @@
 //! InvertedPendulum-v5.
 
 use super::Data;
-use super::env::{Task, VelNoise, add_reset_noise, check_common, check_scale, need, size};
+use super::env::{Task, check_common, check_scale, need, size};
 use crate::error::EnvError;
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
-use zoac_core::seed::ZRng;
 
 /// Constructor arguments of [InvertedPendulum-v5](InvertedPendulum), with Gymnasium's v5
 /// defaults.
@@ -81,7 +80,7 @@ impl Task for InvertedPendulum {
     type Config = InvertedPendulumConfig;
     const ID: &'static str = "InvertedPendulum-v5";
 
-    config_accessors!(InvertedPendulumConfig);
+    config_accessors!(InvertedPendulumConfig, reset_noise = Uniform);
     fn validate(c: &InvertedPendulumConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_scale("reset_noise_scale", c.reset_noise_scale)
@@ -97,21 +96,6 @@ impl Task for InvertedPendulum {
     }
     fn obs_dim(&self) -> usize {
         self.nq + self.nv
-    }
-    fn reset_noise(
-        &self,
-        rng: &mut ZRng,
-        qpos: &mut [f64],
-        qvel: &mut [f64],
-    ) -> Result<(), EnvError> {
-        add_reset_noise(
-            rng,
-            self.config.reset_noise_scale,
-            VelNoise::Uniform,
-            qpos,
-            qvel,
-        );
-        Ok(())
     }
     fn vel_pos(&self, _d: &Data) -> [f64; 2] {
         [0.0; 2]

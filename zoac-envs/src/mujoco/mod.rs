@@ -47,7 +47,9 @@ macro_rules! task_constructors {
 }
 
 /// The [`Task`] methods that only read the config: `xml_file`, `frame_skip`,
-/// `max_episode_steps` (fields every task config has) and `config` (the task's `config` field).
+/// `max_episode_steps` (fields every task config has) and `config` (the task's `config` field);
+/// with `reset_noise = Uniform | Normal` also `reset_noise`, the shared draw
+/// (`env::add_reset_noise`) with the config's `reset_noise_scale`.
 macro_rules! config_accessors {
     ($config:ty) => {
         fn xml_file(c: &$config) -> &str {
@@ -61,6 +63,24 @@ macro_rules! config_accessors {
         }
         fn config(&self) -> &$config {
             &self.config
+        }
+    };
+    ($config:ty, reset_noise = $vel:ident) => {
+        config_accessors!($config);
+        fn reset_noise(
+            &self,
+            rng: &mut zoac_core::seed::ZRng,
+            qpos: &mut [f64],
+            qvel: &mut [f64],
+        ) -> Result<(), crate::error::EnvError> {
+            crate::mujoco::env::add_reset_noise(
+                rng,
+                self.config.reset_noise_scale,
+                crate::mujoco::env::VelNoise::$vel,
+                qpos,
+                qvel,
+            );
+            Ok(())
         }
     };
 }

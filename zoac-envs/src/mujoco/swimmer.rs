@@ -2,14 +2,12 @@
 
 use super::Data;
 use super::env::{
-    Task, VelNoise, add_reset_noise, check_common, check_finite_field, check_scale, need,
-    observe_qpos_qvel, size,
+    Task, check_common, check_finite_field, check_scale, need, observe_qpos_qvel, size,
 };
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
-use zoac_core::seed::ZRng;
 
 /// Constructor arguments of [Swimmer-v5](Swimmer), with Gymnasium's v5 defaults.
 ///
@@ -93,7 +91,7 @@ impl Task for Swimmer {
     type Config = SwimmerConfig;
     const ID: &'static str = "Swimmer-v5";
 
-    config_accessors!(SwimmerConfig);
+    config_accessors!(SwimmerConfig, reset_noise = Uniform);
     fn validate(c: &SwimmerConfig) -> Result<(), EnvError> {
         check_common(c.frame_skip, c.max_episode_steps)?;
         check_finite_field("forward_reward_weight", c.forward_reward_weight)?;
@@ -116,21 +114,6 @@ impl Task for Swimmer {
             0
         };
         self.nq - skip + self.nv
-    }
-    fn reset_noise(
-        &self,
-        rng: &mut ZRng,
-        qpos: &mut [f64],
-        qvel: &mut [f64],
-    ) -> Result<(), EnvError> {
-        add_reset_noise(
-            rng,
-            self.config.reset_noise_scale,
-            VelNoise::Uniform,
-            qpos,
-            qvel,
-        );
-        Ok(())
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {
         let q = d.qpos();
