@@ -125,8 +125,9 @@ pub(crate) fn add_reset_noise(
     }
 }
 
-/// Writes `qpos[skip..]` and then `qvel` (each entry clipped to `±clip` if given) to the front of
+/// Writes `qpos[skip..]` and then `qvel` (each entry clipped to `±vel_clip` if given) to the front of
 /// `obs`, the observation of the planar tasks.
+#[inline]
 pub(crate) fn observe_qpos_qvel(d: &Data, skip: usize, vel_clip: Option<f64>, obs: &mut [f64]) {
     let pos = d.qpos().iter().skip(skip).copied();
     let vel = d
