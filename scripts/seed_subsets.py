@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """How often a set of k seeds would meet a bar: each run's best evaluation return (the largest
 `eval_return` of its committed evaluation rows), their mean and sample std, and the share of
-all k-seed subsets whose mean reaches BAR.
+all k-seed subsets whose mean reaches BAR; then a percentile bootstrap of the mean over all the
+runs (resampled with replacement, a fixed seed) and its 95 % interval.
 
     python3 scripts/seed_subsets.py --k 5 --bar 3300 docs/results/table1/zoac-linear-hopper-seed*.csv ...
 
@@ -12,6 +13,7 @@ import argparse
 import csv
 import itertools
 import os
+import random
 import statistics
 
 
@@ -24,6 +26,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--k", type=int, default=5)
     ap.add_argument("--bar", type=float, required=True)
+    ap.add_argument("--resamples", type=int, default=20000,
+                    help="bootstrap resamples of the mean (0: none)")
     ap.add_argument("csvs", nargs="+")
     a = ap.parse_args()
     vals = [best(p) for p in a.csvs]
@@ -36,6 +40,13 @@ def main():
     hit = sum(m >= a.bar for m in means)
     print(f"{n} runs: mean {statistics.mean(vals):.2f} ± {statistics.stdev(vals):.2f}; "
           f"{hit} of {len(means)} sets of {a.k} seeds ({100 * hit / len(means):.1f} %) have a mean ≥ {a.bar:g}")
+    if a.resamples > 0:
+        rng = random.Random(0)
+        boot = sorted(statistics.mean(rng.choices(vals, k=n)) for _ in range(a.resamples))
+        lo, hi = boot[int(0.025 * a.resamples)], boot[int(0.975 * a.resamples) - 1]
+        above = sum(m >= a.bar for m in boot)
+        print(f"bootstrap of the mean over the {n} runs ({a.resamples} resamples): 95 % interval "
+              f"[{lo:.2f}, {hi:.2f}]; {100 * above / a.resamples:.1f} % of the resampled means ≥ {a.bar:g}")
 
 
 if __name__ == "__main__":
