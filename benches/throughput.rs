@@ -27,7 +27,13 @@
 //!    blocks of 20 iterations; env steps/s of the median block;
 //!    every measurement of 1–4 is repeated in 5 interleaved rounds and the best round taken;
 //! 5. the limit `1 / (1/raw + F/G)`, the ratio end-to-end / limit, and the 2-thread / 1-thread
-//!    ratio.
+//!    ratio;
+//! 6. **paired**, iteration by iteration: one trainer per thread count (same seed, so the same
+//!    iterations), the two taking turns one iteration at a time; right after each iteration, on
+//!    the same threads, raw physics for its env steps and its critic flops at G's product. The
+//!    ratios come from times taken within a second of each other, so a host whose speed
+//!    changes from minute to minute (the shared VMs here) slows both sides alike; 1–5 take
+//!    the best of rounds minutes apart, which such a host can skew either way.
 //!
 //! Also reported to show where the time goes: the same training without a critic
 //! (`use_critic = false`, rollouts + actor step only), the critic's `values` and `fit` on one
@@ -40,7 +46,8 @@
 //! `ZOAC_THROUGHPUT_MINIBATCHES=4,32` adds Hopper linear cases with those critic minibatch
 //! counts (`-- hopper-linear` runs them beside the default's 20 and the former default's 64).
 //!
-//! Two extra modes (environment variables; nothing is written):
+//! Three extra modes (environment variables; nothing is written):
+//! * `ZOAC_THROUGHPUT_PAIRED=1`: only the paired measurement (6), a few minutes for all cases;
 //! * `ZOAC_THROUGHPUT_PROFILE=ITERS` (and `ZOAC_THROUGHPUT_THREADS`, default 1): only the
 //!   end-to-end training, for `perf record`;
 //! * `ZOAC_THROUGHPUT_SCHEDULE=1`: one iteration's work (rollouts, critic fit, values) under
@@ -199,6 +206,39 @@ impl<T: Task> Env for Recorder<T> {
     }
 }
 
+/// Replays random recorded episodes on `data` for `steps` env steps: per episode
+/// `mj_resetData`, qpos/qvel, `mj_forward` (untimed), then per step ctrl := action and
+/// `mj_step` × frame_skip (timed). Returns (steps done, timed seconds).
+fn replay_steps(
+    data: &mut Data,
+    episodes: &[Episode],
+    rng: &mut ZRng,
+    steps: usize,
+    nu: usize,
+    frame_skip: usize,
+) -> (usize, f64) {
+    let (mut done, mut busy) = (0usize, 0.0);
+    while done < steps {
+        let Some(e) = episodes.get(rng.random_range(0..episodes.len())) else {
+            break;
+        };
+        data.reset();
+        data.qpos_mut().copy_from_slice(&e.qpos);
+        data.qvel_mut().copy_from_slice(&e.qvel);
+        data.forward();
+        let t = Instant::now();
+        for a in e.actions.chunks_exact(nu).take(steps - done) {
+            data.ctrl_mut().copy_from_slice(a);
+            for _ in 0..frame_skip {
+                data.step();
+            }
+            done += 1;
+        }
+        busy += t.elapsed().as_secs_f64();
+    }
+    (done, busy)
+}
+
 /// Aggregate env steps/s (wall, on-CPU) of `threads` MjData replaying recorded training
 /// episodes at once: per episode `mj_resetData`, qpos/qvel, `mj_forward` (untimed), then per
 /// step ctrl := action and `mj_step` × frame_skip (timed). Each repetition replays a random
@@ -226,29 +266,11 @@ fn raw_replay<T: Task>(
                 return (0.0, 0.0);
             };
             let mut rng = ZRng::seed_from_u64((rep * 1000 + i) as u64);
-            let mut busy = 0.0;
-            let mut done = 0usize;
             // On-CPU time over the whole run, resets included (≈ 1 % of it): the kernel
             // updates it only at ticks, too coarse for single episodes.
             let cpu_start = thread_cpu();
-            while done < RAW_STEPS {
-                let Some(e) = episodes.get(rng.random_range(0..episodes.len())) else {
-                    break;
-                };
-                data.reset();
-                data.qpos_mut().copy_from_slice(&e.qpos);
-                data.qvel_mut().copy_from_slice(&e.qvel);
-                data.forward();
-                let t = Instant::now();
-                for a in e.actions.chunks_exact(nu).take(RAW_STEPS - done) {
-                    data.ctrl_mut().copy_from_slice(a);
-                    for _ in 0..frame_skip {
-                        data.step();
-                    }
-                    done += 1;
-                }
-                busy += t.elapsed().as_secs_f64();
-            }
+            let (done, busy) =
+                replay_steps(&mut data, episodes, &mut rng, RAW_STEPS, nu, frame_skip);
             (done as f64 / busy, done as f64 / (thread_cpu() - cpu_start))
         })
     };
@@ -448,30 +470,65 @@ impl Shape {
     }
 }
 
-/// Seconds per product (best repetition) of `shape` on each thread of `pool`, all threads at
-/// once.
-fn gemm_times(pool: &ThreadPool, shape: Shape) -> Vec<f64> {
-    let Shape {
-        m, k, n, a_t, b_t, ..
-    } = shape;
-    pool.broadcast(|ctx| {
+/// One thread's operands of a product at `shape` (A, B filled with fixed values, C zero).
+struct Operands {
+    shape: Shape,
+    a: Vec<f32>,
+    b: Vec<f32>,
+    c: Vec<f32>,
+}
+
+impl Operands {
+    fn new(shape: Shape, seed: usize) -> Operands {
         let fill = |len: usize, s: usize| -> Vec<f32> {
             (0..len)
-                .map(|i| ((i * 7 + s + ctx.index()) % 13) as f32 / 13.0 - 0.5)
+                .map(|i| ((i * 7 + s + seed) % 13) as f32 / 13.0 - 0.5)
                 .collect()
         };
-        let a = fill(m * k, 1);
-        let b = fill(k * n, 2);
-        let mut c = vec![0.0f32; m * n];
+        let Shape { m, k, n, .. } = shape;
+        Operands {
+            shape,
+            a: fill(m * k, 1),
+            b: fill(k * n, 2),
+            c: vec![0.0f32; m * n],
+        }
+    }
+
+    /// Whether the critic's own AVX-512 kernel applies (A column-major, the CPU has it).
+    fn own_kernel_applies(&self) -> bool {
+        !self.shape.a_t && zoac_core::simd::available()
+    }
+
+    /// `C = A · B` once, with nalgebra's gemm (matrixmultiply) or the critic's own kernel.
+    fn product(&mut self, own: bool) {
+        let Shape {
+            m, k, n, a_t, b_t, ..
+        } = self.shape;
         // A stored m × k column-major, or k × m column-major and read transposed.
         let (ars, acs) = if a_t { (k, 1) } else { (1, m) };
         let (brs, bcs) = if b_t { (n, 1) } else { (1, k) };
+        if own {
+            zoac_core::simd::gemm_f32(&mut self.c, m, n, k, &self.a, m, &self.b, brs, bcs);
+        } else {
+            let av = DMatrixView::from_slice_with_strides(&self.a, m, k, ars, acs);
+            let bv = DMatrixView::from_slice_with_strides(&self.b, k, n, brs, bcs);
+            DMatrixViewMut::from_slice(&mut self.c, m, n).gemm(1.0, &av, &bv, 0.0);
+        }
+        black_box(&mut self.c);
+    }
+}
+
+/// Seconds per product (best repetition) of `shape` on each thread of `pool`, all threads at
+/// once, and whether the critic's own kernel gave it.
+fn gemm_times(pool: &ThreadPool, shape: Shape) -> Vec<(f64, bool)> {
+    pool.broadcast(|ctx| {
+        let mut ops = Operands::new(shape, ctx.index());
         // Enough products per repetition to last ~2 ms.
         let per = ((2e-3 * 50e9 / shape.flops()) as usize).max(1);
-        let mut best = f64::INFINITY;
+        let mut best = (f64::INFINITY, false);
         // nalgebra's gemm (matrixmultiply), then — where it applies (A column-major) — the
         // critic's own AVX-512 kernel: G is the best rate either reaches.
-        let kernel = !a_t && zoac_core::simd::available();
+        let kernel = ops.own_kernel_applies();
         for own in [false, true] {
             if own && !kernel {
                 continue;
@@ -479,18 +536,12 @@ fn gemm_times(pool: &ThreadPool, shape: Shape) -> Vec<f64> {
             for rep in 0..=GEMM_REPS {
                 let t = Instant::now();
                 for _ in 0..per {
-                    if own {
-                        zoac_core::simd::gemm_f32(&mut c, m, n, k, &a, m, &b, brs, bcs);
-                    } else {
-                        let av = DMatrixView::from_slice_with_strides(&a, m, k, ars, acs);
-                        let bv = DMatrixView::from_slice_with_strides(&b, k, n, brs, bcs);
-                        DMatrixViewMut::from_slice(&mut c, m, n).gemm(1.0, &av, &bv, 0.0);
-                    }
-                    black_box(&mut c);
+                    ops.product(own);
                 }
-                if rep > 0 {
+                let secs = t.elapsed().as_secs_f64() / per as f64;
+                if rep > 0 && secs < best.0 {
                     // The best repetition: the product's own speed, without preemption.
-                    best = best.min(t.elapsed().as_secs_f64() / per as f64);
+                    best = (secs, own);
                 }
             }
         }
@@ -504,7 +555,7 @@ fn gemm_rate(pool: &ThreadPool, shapes: &[Shape]) -> (f64, f64) {
     let mut best = 0.0f64;
     let (mut flops, mut secs) = (0.0, 0.0);
     for s in shapes {
-        let ts = gemm_times(pool, *s);
+        let ts: Vec<f64> = gemm_times(pool, *s).iter().map(|t| t.0).collect();
         let rate: f64 = ts.iter().map(|t| s.flops() / t).sum();
         eprintln!(
             "  gemm {:<12} {:>4}×{:>4}×{:>4} {threads} thr: {:6.1} GFLOP/s",
@@ -575,6 +626,186 @@ fn end_to_end<F: EnvFactory, P: Policy + Clone>(
             others_cpu,
         })
     })
+}
+
+// ---------------------------------------------------------------------------------------------
+// (6) The paired measurement: every iteration beside its own limit.
+
+/// Iterations of the paired measurement, per thread count.
+const PAIRED_ITERS: usize = 60;
+
+/// One iteration of the paired measurement on one pool: wall seconds of the training
+/// iteration, then of raw physics for the same env steps (replayed training episodes, resets
+/// untimed) and of the same critic flops (F × steps) at G's product, on the same threads.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairedIter {
+    e2e: f64,
+    raw: f64,
+    gemm: f64,
+}
+
+/// The paired measurement of one case on one thread count.
+#[derive(Clone, Debug, Default)]
+struct Paired {
+    case: &'static str,
+    threads: usize,
+    iters: Vec<PairedIter>,
+}
+
+impl Paired {
+    /// Σ limit time / Σ end-to-end time over all iterations: e2e / limit for the whole stretch.
+    fn ratio_all(&self) -> f64 {
+        let lim: f64 = self.iters.iter().map(|i| i.raw + i.gemm).sum();
+        lim / self.iters.iter().map(|i| i.e2e).sum::<f64>()
+    }
+    /// e2e / limit of each iteration.
+    fn ratios(&self) -> Vec<f64> {
+        self.iters
+            .iter()
+            .map(|i| (i.raw + i.gemm) / i.e2e)
+            .collect()
+    }
+}
+
+/// `q`-quantile (nearest rank) of `xs`.
+fn quantile(mut xs: Vec<f64>, q: f64) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    let i = ((xs.len() as f64 - 1.0) * q).round() as usize;
+    xs.get(i).copied().unwrap_or(f64::NAN)
+}
+
+/// "median (q1–q3)" of `xs`, formatted by `f`.
+fn spread(xs: Vec<f64>, f: impl Fn(f64) -> String) -> String {
+    format!(
+        "{} ({}–{})",
+        f(quantile(xs.clone(), 0.5)),
+        f(quantile(xs.clone(), 0.25)),
+        f(quantile(xs, 0.75))
+    )
+}
+
+/// Wall seconds for `steps` env steps of raw physics split over the pool's threads (all at
+/// once, one `MjData` each): `steps / Σ_threads rate`, the same aggregate as `raw_replay`.
+fn raw_burst(
+    pool: &ThreadPool,
+    datas: &[Mutex<Data>],
+    episodes: &[Episode],
+    steps: usize,
+    seed: u64,
+    nu: usize,
+    frame_skip: usize,
+) -> f64 {
+    let threads = pool.current_num_threads();
+    let rates = pool.broadcast(|ctx| {
+        let i = ctx.index();
+        let Some(Ok(mut data)) = datas.get(i).map(|d| d.lock()) else {
+            return 0.0;
+        };
+        let share = steps / threads + usize::from(i < steps % threads);
+        let mut rng = ZRng::seed_from_u64(seed * 1000 + i as u64);
+        let (done, busy) = replay_steps(&mut data, episodes, &mut rng, share, nu, frame_skip);
+        if done == 0 { 0.0 } else { done as f64 / busy }
+    });
+    steps as f64 / rates.iter().sum::<f64>()
+}
+
+/// Wall seconds for `flops` of products at `shape` split over the pool's threads (all at once):
+/// `flops / Σ_threads rate`, the same aggregate as G.
+fn gemm_burst(pool: &ThreadPool, shape: Shape, own: bool, flops: f64) -> f64 {
+    let threads = pool.current_num_threads();
+    let count = (flops / threads as f64 / shape.flops()).ceil().max(1.0) as usize;
+    let rates = pool.broadcast(|ctx| {
+        let mut ops = Operands::new(shape, ctx.index());
+        let t = Instant::now();
+        for _ in 0..count {
+            ops.product(own);
+        }
+        count as f64 * shape.flops() / t.elapsed().as_secs_f64()
+    });
+    flops / rates.iter().sum::<f64>()
+}
+
+/// G's product for the paired measurement: the shape and kernel with the best rate on one
+/// thread (best repetition, as G).
+fn best_product(pool: &ThreadPool, shapes: &[Shape]) -> Option<(Shape, bool)> {
+    shapes
+        .iter()
+        .filter_map(|s| {
+            let t = gemm_times(pool, *s);
+            let (secs, own) = t.first().copied()?;
+            Some((s.flops() / secs, *s, own))
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, s, own)| (s, own))
+}
+
+/// The paired measurement: one trainer per pool (the same seed and config, so the same
+/// iterations on every pool), stepped one iteration at a time, the pools taking turns (which
+/// goes first alternates); after each iteration, on the same pool, its limit: raw physics for
+/// its env steps and its critic flops at G's product. The host's speed changes over seconds
+/// to minutes; an iteration and its limit are timed within a fraction of a second of each
+/// other, and the pools' same iterations within a second, so a slow stretch slows both sides
+/// of every ratio alike.
+fn paired<T: Task, P: Policy + Clone>(
+    case: &Case,
+    factory: &MujocoFactory<T>,
+    policy: &P,
+    episodes: &[Episode],
+    pools: &[ThreadPool],
+    product: (Shape, bool),
+    flops_per_step: f64,
+) -> BoxResult<Vec<Paired>>
+where
+    MujocoFactory<T>: EnvFactory<Env = MujocoEnv<T>>,
+{
+    let frame_skip = T::frame_skip(factory.config());
+    let model = factory.model();
+    let nu = usize::try_from(model.nu())?.max(1);
+    let mut trainers = Vec::with_capacity(pools.len());
+    let mut datas = Vec::with_capacity(pools.len());
+    for pool in pools {
+        let mut t = Trainer::new(train_config(case, true), factory.clone(), policy.clone())?;
+        pool.install(|| -> BoxResult<()> {
+            for _ in 0..WARMUP_ITERS {
+                t.iterate()?;
+            }
+            Ok(())
+        })?;
+        trainers.push(t);
+        let mut d = Vec::with_capacity(pool.current_num_threads());
+        for _ in 0..pool.current_num_threads() {
+            d.push(Mutex::new(Data::try_new(model.clone())?));
+        }
+        datas.push(d);
+    }
+    let mut out: Vec<Paired> = pools
+        .iter()
+        .map(|p| Paired {
+            case: case.name,
+            threads: p.current_num_threads(),
+            iters: Vec::with_capacity(PAIRED_ITERS),
+        })
+        .collect();
+    for k in 0..PAIRED_ITERS {
+        for j in 0..pools.len() {
+            let p = if k % 2 == 0 { j } else { pools.len() - 1 - j };
+            let (Some(pool), Some(trainer), Some(d), Some(o)) = (
+                pools.get(p),
+                trainers.get_mut(p),
+                datas.get(p),
+                out.get_mut(p),
+            ) else {
+                continue;
+            };
+            let t = Instant::now();
+            let steps = pool.install(|| trainer.iterate())?.iter_steps as usize;
+            let e2e = t.elapsed().as_secs_f64();
+            let raw = raw_burst(pool, d, episodes, steps, k as u64, nu, frame_skip);
+            let gemm = gemm_burst(pool, product.0, product.1, flops_per_step * steps as f64);
+            o.iters.push(PairedIter { e2e, raw, gemm });
+        }
+    }
+    Ok(out)
 }
 
 /// On-CPU seconds of the calling thread (`/proc/thread-self/schedstat`, ns resolution).
@@ -744,7 +975,8 @@ fn run_case<T: Task>(
     case: &Case,
     factory: MujocoFactory<T>,
     unhealthy: fn(&Data) -> bool,
-) -> BoxResult<Vec<Row>>
+    paired_only: bool,
+) -> BoxResult<(Vec<Row>, Vec<Paired>)>
 where
     MujocoFactory<T>: EnvFactory<Env = MujocoEnv<T>>,
 {
@@ -755,12 +987,12 @@ where
     match case.policy {
         PolicyKind::Linear => {
             let p = Linear::new(od, ad, &LinearConfig::default())?;
-            run_case_with(case, factory, p, unhealthy)
+            run_case_with(case, factory, p, unhealthy, paired_only)
         }
         PolicyKind::Neural => {
             let mut rng = ZRng::seed_from_u64(3);
             let p = Mlp::new(od, ad, &bounds, &MlpConfig::default(), &mut rng)?;
-            run_case_with(case, factory, p, unhealthy)
+            run_case_with(case, factory, p, unhealthy, paired_only)
         }
     }
 }
@@ -783,7 +1015,8 @@ fn run_case_with<T: Task, P: Policy + Clone>(
     factory: MujocoFactory<T>,
     policy: P,
     unhealthy: fn(&Data) -> bool,
-) -> BoxResult<Vec<Row>>
+    paired_only: bool,
+) -> BoxResult<(Vec<Row>, Vec<Paired>)>
 where
     MujocoFactory<T>: EnvFactory<Env = MujocoEnv<T>>,
 {
@@ -797,11 +1030,17 @@ where
         .build()?
         .install(|| critic_time(case, od).map_err(|e| e.to_string()))?;
     let episodes = record_episodes(case, &factory, policy.clone())?;
-    let mut rows = Vec::new();
+    let mut pools = Vec::with_capacity(THREADS.len());
     for threads in THREADS {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()?;
+        pools.push(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()?,
+        );
+    }
+    let mut rows = Vec::new();
+    let rounds_over = if paired_only { 0 } else { THREADS.len() };
+    for (&threads, pool) in THREADS.iter().zip(&pools).take(rounds_over) {
         // ROUNDS rounds of every measurement, interleaved, each rate the best over the rounds:
         // on this shared VM the host's other tenants slow everything by up to 20 % for minutes
         // at a time (never speed it up), so the best round is each figure's own speed, and
@@ -809,17 +1048,17 @@ where
         // measurements (or a median of few) turned such a slow minute into a wrong ratio.
         let mut m = Rounds::default();
         for _ in 0..ROUNDS {
-            m.raw.push(raw_replay(&pool, &factory, &episodes)?);
-            m.raw_random.push(raw_physics(&pool, &factory, unhealthy)?);
-            m.gemm.push(gemm_rate(&pool, &shapes));
+            m.raw.push(raw_replay(pool, &factory, &episodes)?);
+            m.raw_random.push(raw_physics(pool, &factory, unhealthy)?);
+            m.gemm.push(gemm_rate(pool, &shapes));
             m.e2e.push(end_to_end(
-                &pool,
+                pool,
                 train_config(case, true),
                 factory.clone(),
                 policy.clone(),
             )?);
             m.no_critic.push(end_to_end(
-                &pool,
+                pool,
                 train_config(case, false),
                 factory.clone(),
                 policy.clone(),
@@ -855,7 +1094,21 @@ where
         eprintln!("{row:?}");
         rows.push(row);
     }
-    Ok(rows)
+    let product = pools
+        .first()
+        .and_then(|p| best_product(p, &shapes))
+        .ok_or("no product shape")?;
+    let measured = paired(case, &factory, &policy, &episodes, &pools, product, flops)?;
+    for p in &measured {
+        eprintln!(
+            "{} {} thr paired: e2e / limit {:.3} over {} iterations",
+            p.case,
+            p.threads,
+            p.ratio_all(),
+            p.iters.len()
+        );
+    }
+    Ok((rows, measured))
 }
 
 /// The scheduling priority this process runs with: its nice value and that of its autogroup
@@ -959,6 +1212,51 @@ fn table_cpu(rows: &[Row]) -> String {
             r.critic_s.values_cpu * 1e3,
             r.critic_s.fit_cpu * 1e3,
             r.flops * r.rows as f64 / ((r.critic_s.values_cpu + r.critic_s.fit_cpu) * 1e9),
+        );
+    }
+    s
+}
+
+/// The paired measurement: e2e / limit over all its iterations and per iteration, and the
+/// 2-thread / 1-thread ratios of the same iterations.
+fn table_paired(rows: &[Paired]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| case | thr | iterations | e2e / limit, all | per iteration: median (quartiles) | e2e 2t/1t, all | per iteration: median (quartiles) | raw physics 2t/1t, all |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|");
+    let pct = |x: f64| format!("{:.0} %", 100.0 * x);
+    let times = |x: f64| format!("{x:.2}×");
+    let sum = |p: &Paired, f: fn(&PairedIter) -> f64| p.iters.iter().map(f).sum::<f64>();
+    for r in rows {
+        let one = rows
+            .iter()
+            .find(|o| o.case == r.case && o.threads == 1 && r.threads != 1);
+        let (all, per, raw) = match one {
+            Some(o) => {
+                let per: Vec<f64> = o
+                    .iters
+                    .iter()
+                    .zip(&r.iters)
+                    .map(|(a, b)| a.e2e / b.e2e)
+                    .collect();
+                (
+                    times(sum(o, |i| i.e2e) / sum(r, |i| i.e2e)),
+                    spread(per, times),
+                    times(sum(o, |i| i.raw) / sum(r, |i| i.raw)),
+                )
+            }
+            None => Default::default(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {all} | {per} | {raw} |",
+            r.case,
+            r.threads,
+            r.iters.len(),
+            pct(r.ratio_all()),
+            spread(r.ratios(), pct),
         );
     }
     s
@@ -1361,26 +1659,47 @@ fn main() -> BoxResult<()> {
     }
     let load_before = loadavg();
     let started = Instant::now();
-    let mut rows = Vec::new();
+    // `ZOAC_THROUGHPUT_PAIRED=1`: the paired measurement alone (a few minutes; nothing is
+    // written).
+    let paired_only = std::env::var_os("ZOAC_THROUGHPUT_PAIRED").is_some();
+    let (mut rows, mut pairs) = (Vec::new(), Vec::new());
     for case in &chosen {
-        if case.name.starts_with("hopper") {
-            rows.extend(run_case(
+        let (r, p) = if case.name.starts_with("hopper") {
+            run_case(
                 case,
                 Hopper::factory(HopperConfig::default())?,
                 hopper_unhealthy,
-            )?);
+                paired_only,
+            )?
         } else {
-            rows.extend(run_case(
+            run_case(
                 case,
                 HalfCheetah::factory(HalfCheetahConfig::default())?,
                 never,
-            )?);
-        }
+                paired_only,
+            )?
+        };
+        rows.extend(r);
+        pairs.extend(p);
+    }
+    let tp = table_paired(&pairs);
+    if paired_only {
+        println!("\nPaired, iteration by iteration:\n\n{tp}");
+        println!(
+            "load average before / after: {load_before} / {}; {}; {:.0} s",
+            loadavg(),
+            priority(),
+            started.elapsed().as_secs_f64()
+        );
+        return Ok(());
     }
     let t = table(&rows);
     let tc = table_cpu(&rows);
     let n = notes(&chosen, &rows);
-    println!("\n{t}\nOn-CPU basis (env steps per CPU-second given to the threads):\n\n{tc}\n{n}");
+    println!(
+        "\n{t}\nOn-CPU basis (env steps per CPU-second given to the threads):\n\n{tc}\n\
+         Paired, iteration by iteration:\n\n{tp}\n{n}"
+    );
     let load_after = loadavg();
     let prio = priority();
     println!(
@@ -1451,9 +1770,24 @@ fn main() -> BoxResult<()> {
              the process. Idle rayon threads sleep and are not counted, but during the critic's fit \
              and values pass the other threads spin for work and are. Raw on-CPU includes the untimed resets \
              (≈ 1 %). Critic alone: `values` per worker (its rows + 1) and `fit` on n·N·H rows, \
-             one thread (a 1-thread pool), each averaged over ≥ 0.3 s of CPU.\n\n\
+             one thread (a 1-thread pool), each averaged over ≥ 0.3 s of CPU.\n\
+             - paired (the third table): one trainer per thread count (the same seed and \
+             config, so the same iterations), the two taking turns, one iteration at a time \
+             ({PAIRED_ITERS} each after {WARMUP_ITERS} warm-up iterations; which goes first \
+             alternates). Right after each iteration, on the same threads: raw physics for \
+             the iteration's env steps (replayed training episodes, resets untimed) and its \
+             critic flops (F × steps) at G's product (the shape and kernel G came from), each \
+             split over the threads. Per iteration, limit time = raw time + product time, \
+             and e2e / limit = limit time / the iteration's time; \"all\" is Σ limit time / \
+             Σ iteration time. 2t/1t compares the two trainers' same iterations. Every \
+             ratio is taken between times measured within about a second of each other, so \
+             it holds on a host whose speed drifts over minutes, where the best-of-rounds \
+             figures above, taken minutes apart, can be skewed either way (three such hosts: \
+             the host paragraphs above). The bursts are timed whole, preemptions included, \
+             as the iterations are.\n\n\
              {t}\n\
-             On-CPU basis (env steps per CPU-second given to the threads):\n\n{tc}\n{n}"
+             On-CPU basis (env steps per CPU-second given to the threads):\n\n{tc}\n\
+             Paired, iteration by iteration:\n\n{tp}\n{n}"
         );
         write_doc(&body)?;
     }
