@@ -667,21 +667,14 @@ impl Paired {
     }
 }
 
-/// `q`-quantile (nearest rank) of `xs`.
-fn quantile(mut xs: Vec<f64>, q: f64) -> f64 {
+/// "median (q1–q3)" of `xs` (nearest-rank quantiles), formatted by `f`.
+fn spread(mut xs: Vec<f64>, f: impl Fn(f64) -> String) -> String {
     xs.sort_by(f64::total_cmp);
-    let i = ((xs.len() as f64 - 1.0) * q).round() as usize;
-    xs.get(i).copied().unwrap_or(f64::NAN)
-}
-
-/// "median (q1–q3)" of `xs`, formatted by `f`.
-fn spread(xs: Vec<f64>, f: impl Fn(f64) -> String) -> String {
-    format!(
-        "{} ({}–{})",
-        f(quantile(xs.clone(), 0.5)),
-        f(quantile(xs.clone(), 0.25)),
-        f(quantile(xs, 0.75))
-    )
+    let q = |q: f64| {
+        let i = ((xs.len() as f64 - 1.0) * q).round() as usize;
+        f(xs.get(i).copied().unwrap_or(f64::NAN))
+    };
+    format!("{} ({}–{})", q(0.5), q(0.25), q(0.75))
 }
 
 /// Wall seconds for `steps` env steps of raw physics split over the pool's threads (all at
@@ -709,13 +702,16 @@ fn raw_burst(
     steps as f64 / rates.iter().sum::<f64>()
 }
 
-/// Wall seconds for `flops` of products at `shape` split over the pool's threads (all at once):
-/// `flops / Σ_threads rate`, the same aggregate as G.
-fn gemm_burst(pool: &ThreadPool, shape: Shape, own: bool, flops: f64) -> f64 {
+/// Wall seconds for `flops` of products split over the pool's threads (all at once, each on
+/// its own operands, all of one shape): `flops / Σ_threads rate`, the same aggregate as G.
+fn gemm_burst(pool: &ThreadPool, operands: &[Mutex<Operands>], own: bool, flops: f64) -> f64 {
     let threads = pool.current_num_threads();
-    let count = (flops / threads as f64 / shape.flops()).ceil().max(1.0) as usize;
     let rates = pool.broadcast(|ctx| {
-        let mut ops = Operands::new(shape, ctx.index());
+        let Some(Ok(mut ops)) = operands.get(ctx.index()).map(|o| o.lock()) else {
+            return 0.0;
+        };
+        let shape = ops.shape;
+        let count = (flops / threads as f64 / shape.flops()).ceil().max(1.0) as usize;
         let t = Instant::now();
         for _ in 0..count {
             ops.product(own);
@@ -763,6 +759,7 @@ where
     let nu = usize::try_from(model.nu())?.max(1);
     let mut trainers = Vec::with_capacity(pools.len());
     let mut datas = Vec::with_capacity(pools.len());
+    let mut operands = Vec::with_capacity(pools.len());
     for pool in pools {
         let mut t = Trainer::new(train_config(case, true), factory.clone(), policy.clone())?;
         pool.install(|| -> BoxResult<()> {
@@ -777,6 +774,11 @@ where
             d.push(Mutex::new(Data::try_new(model.clone())?));
         }
         datas.push(d);
+        operands.push(
+            (0..pool.current_num_threads())
+                .map(|i| Mutex::new(Operands::new(product.0, i)))
+                .collect::<Vec<_>>(),
+        );
     }
     let mut out: Vec<Paired> = pools
         .iter()
@@ -789,10 +791,11 @@ where
     for k in 0..PAIRED_ITERS {
         for j in 0..pools.len() {
             let p = if k % 2 == 0 { j } else { pools.len() - 1 - j };
-            let (Some(pool), Some(trainer), Some(d), Some(o)) = (
+            let (Some(pool), Some(trainer), Some(d), Some(ops), Some(o)) = (
                 pools.get(p),
                 trainers.get_mut(p),
                 datas.get(p),
+                operands.get(p),
                 out.get_mut(p),
             ) else {
                 continue;
@@ -801,7 +804,7 @@ where
             let steps = pool.install(|| trainer.iterate())?.iter_steps as usize;
             let e2e = t.elapsed().as_secs_f64();
             let raw = raw_burst(pool, d, episodes, steps, k as u64, nu, frame_skip);
-            let gemm = gemm_burst(pool, product.0, product.1, flops_per_step * steps as f64);
+            let gemm = gemm_burst(pool, ops, product.1, flops_per_step * steps as f64);
             o.iters.push(PairedIter { e2e, raw, gemm });
         }
     }
