@@ -41,7 +41,7 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
     }
     // ANCHOR_END: estimators
     // ANCHOR: report
-    let (var_es, var_zo) = (theory::trace_variance(&es), theory::trace_variance(&zo));
+    let (var_es, var_zo) = (theory::trace_variance(&es)?, theory::trace_variance(&zo)?);
     let (alpha, beta) = (e.seen.reward, e.seen.value);
     let es_bound = theory::es_variance_bound(alpha, GAMMA, N * H, WORKERS, SIGMA, d);
     let zo_bound = theory::zoac_variance_bound(alpha, beta, GAMMA, N, H, WORKERS, SIGMA, d);

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Fig. 5 of the paper: ablations of ZOAC on Hopper-v5 (linear policy unless noted), each a change of
 # configs/zoac-hopper-linear.toml (or -neural for the layer norm):
-#   no-critic (V ≡ 0), no-obs-norm, no-gae, top-b (b = 32 of the 64 segments),
+#   no-critic (V ≡ 0), no-obs-norm, no-gae, top-b (the 32 of the 64 segments with the highest
+#   advantage, as the paper's §4.2), top-b-magnitude (the 32 with the largest |Â|),
 #   action-noise (σ_a = 0.1), neural-no-layer-norm. The full algorithm's curves (linear and
 #   neural) are the first STEPS steps of the Table 1 runs of the same seed (runs/table1/).
 #
@@ -21,9 +22,10 @@ variant no-critic "$lin" 's/^name = "zoac"/name = "zoac"\nuse_critic = false/'
 variant no-obs-norm "$lin" 's/^enabled = true/enabled = false/'
 variant no-gae "$lin" 's/^name = "zoac"/name = "zoac"\nuse_gae = false/'
 variant top-b "$lin" 's/^name = "zoac"/name = "zoac"\ntop_b = 32/'
+variant top-b-magnitude "$lin" 's/^name = "zoac"/name = "zoac"\ntop_b = 32\ntop_b_by = "magnitude"/'
 variant action-noise "$lin" 's/^name = "zoac"/name = "zoac"\naction_noise = 0.1/'
 variant neural-no-layer-norm "$neu" 's/^layer_norm = true/layer_norm = false/'
-for v in no-critic no-obs-norm no-gae top-b action-noise neural-no-layer-norm; do
+for v in no-critic no-obs-norm no-gae top-b top-b-magnitude action-noise neural-no-layer-norm; do
   for s in $SEEDS; do
     out="runs/fig5/$v-seed$s"
     if [ -f "$out/summary.json" ]; then echo "skip $out (done)"; continue; fi

@@ -3,12 +3,15 @@
 
     python3 scripts/summarize_table1.py [RUNS_DIR] [OUT_DIR]
 
-Prints the Markdown table (best evaluation return within the budget, mean ± sample std over
-seeds, with the seed count) and copies each run's evaluation rows (iteration, env_steps,
-wall_time_s, eval_return) to OUT_DIR/<run>.csv, the final evaluation (summary.json) last.
-Standard library only.
+Prints the Markdown table: per task and method, the mean ± sample std over seeds (with the
+seed count) of each run's best evaluation return within the task's step budget, the largest
+return of its evaluations with env_steps <= 1e6 on InvertedDoublePendulum, 2e6 on Hopper and
+HalfCheetah, 2e7 on Ant. A run's last iteration usually ends past the budget; evaluations there,
+the final one (summary.json) included, do not count. Copies all of each run's evaluation rows
+(iteration, env_steps, wall_time_s, eval_return) to OUT_DIR/<run>.csv, the final evaluation
+last. Runs without summary.json (unfinished) are skipped. Standard library only.
 """
-import json, os, statistics, sys
+import os, statistics, sys
 
 from summarize_runs import eval_rows, write_csv
 
@@ -17,6 +20,7 @@ out = sys.argv[2] if len(sys.argv) > 2 else "docs/results/table1"
 os.makedirs(out, exist_ok=True)
 TASKS = [("idp", "InvertedDoublePendulum-v5 (1e6)"), ("hopper", "Hopper-v5 (2e6)"),
          ("halfcheetah", "HalfCheetah-v5 (2e6)"), ("ant", "Ant-v5 (2e7)")]
+BUDGET = {"idp": 1e6, "hopper": 2e6, "halfcheetah": 2e6, "ant": 2e7}   # env steps
 METHODS = [("zoac-linear", "ZOAC (linear)"), ("zoac-neural", "ZOAC (neural)"),
            ("ars", "ARS (linear)"), ("es", "ES (neural)")]
 best = {}
@@ -25,13 +29,15 @@ for name in sorted(os.listdir(runs)):
     s = os.path.join(d, "summary.json")
     if not os.path.isfile(s):
         continue
-    summary = json.load(open(s))
     method, rest = None, None
     for m, _ in METHODS:
         if name.startswith(m + "-"):
             method, rest = m, name[len(m) + 1:]
     task = rest.rsplit("-seed", 1)[0]
-    best.setdefault((method, task), []).append(summary["best_eval_return"])
+    within = eval_rows(d, BUDGET[task])[0]
+    if not within:
+        sys.exit(f"{name}: no evaluation within {BUDGET[task]:g} env steps")
+    best.setdefault((method, task), []).append(max(float(r[3]) for r in within))
     write_csv(os.path.join(out, name + ".csv"), eval_rows(d)[0])
 
 print("| method | " + " | ".join(t for _, t in TASKS) + " |")

@@ -9,6 +9,19 @@ use crate::mlp_critic::MlpCriticConfig;
 use crate::optim::AdamConfig;
 use serde::{Deserialize, Serialize};
 
+/// Which segments top-b direction sifting keeps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SiftBy {
+    /// The `b` highest (shaped) advantages: "the directions that have the highest advantage"
+    /// (the paper's §4.2).
+    #[default]
+    Advantage,
+    /// The `b` largest |Â|: a strongly negative advantage says as much about `−ε` as a
+    /// strongly positive one about `ε`.
+    Magnitude,
+}
+
 /// How segment advantages (ZOAC) or episode returns (ES) are shaped before the update.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -55,7 +68,8 @@ impl Default for ObsNormConfig {
 /// | `use_critic` | true | `false`: `V ≡ 0` (ablation) | |
 /// | `use_gae` | true | `false`: segment advantage is the N-step residual (λ = 1 within a segment) | |
 /// | `shaping` | z-score | advantage normalization | |
-/// | `top_b` | none | keep only the `b` segments with the largest \|Â\| (ablation) | 1..=n·H |
+/// | `top_b` | none | keep only `b` segments, by `top_b_by` (direction sifting, ablation) | 1..=n·H |
+/// | `top_b_by` | advantage | which: the highest `Â` (the paper's §4.2) or the largest \|Â\| | |
 /// | `action_noise` | 0 | std of extra Gaussian action noise in training rollouts (ablation) | ≥ 0 |
 /// | `antithetic` | false | segments in ± pairs sharing one noise index | |
 /// | `reward_shift` | 0 | subtracted from every training reward | finite |
@@ -87,6 +101,8 @@ pub struct ZoacConfig {
     pub shaping: Shaping,
     /// Top-b direction sifting.
     pub top_b: Option<usize>,
+    /// Which segments top-b sifting keeps.
+    pub top_b_by: SiftBy,
     /// Extra Gaussian action noise std.
     pub action_noise: f64,
     /// Antithetic pairs.
@@ -115,6 +131,7 @@ impl Default for ZoacConfig {
             use_gae: true,
             shaping: Shaping::ZScore,
             top_b: None,
+            top_b_by: SiftBy::Advantage,
             action_noise: 0.0,
             antithetic: false,
             reward_shift: 0.0,

@@ -5,8 +5,14 @@
 //! truncation (a time limit bootstraps), and the value of the state the next iteration starts
 //! from on the worker's last step.
 
+use crate::config::SiftBy;
+use crate::error::{Result, check_len};
+
 // ANCHOR: td_residuals
 /// One-step TD residuals `δ_t = r_t + γ·next_value_t − V_t`.
+///
+/// # Errors
+/// `values`, `next_values` or `out` not as long as `rewards`.
 #[inline]
 pub fn td_residuals(
     rewards: &[f64],
@@ -14,10 +20,14 @@ pub fn td_residuals(
     next_values: &[f64],
     gamma: f64,
     out: &mut [f64],
-) {
+) -> Result<()> {
+    check_len("values", rewards.len(), values.len())?;
+    check_len("next values", rewards.len(), next_values.len())?;
+    check_len("TD residuals", rewards.len(), out.len())?;
     for (((o, &r), &v), &nv) in out.iter_mut().zip(rewards).zip(values).zip(next_values) {
         *o = r + gamma * nv - v;
     }
+    Ok(())
 }
 // ANCHOR_END: td_residuals
 
@@ -43,6 +53,9 @@ pub fn segment_advantage(deltas: &[f64], gamma_lambda: f64) -> f64 {
 /// The sum stops at the end of the episode (`episode_end[t]`, set on the last step of an episode
 /// whether it terminated or was truncated; the bootstrap lives in `δ`) and at the end of the
 /// worker's data. Computed backwards: `gae_t = δ_t + γλ·(1 − end_t)·gae_{t+1}`.
+///
+/// # Errors
+/// `values`, `episode_end` or `out` not as long as `deltas`.
 #[inline]
 pub fn value_targets(
     deltas: &[f64],
@@ -50,7 +63,10 @@ pub fn value_targets(
     episode_end: &[bool],
     gamma_lambda: f64,
     out: &mut [f64],
-) {
+) -> Result<()> {
+    check_len("values", deltas.len(), values.len())?;
+    check_len("episode ends", deltas.len(), episode_end.len())?;
+    check_len("value targets", deltas.len(), out.len())?;
     let mut gae = 0.0;
     for t in (0..deltas.len()).rev() {
         if episode_end[t] {
@@ -59,12 +75,17 @@ pub fn value_targets(
         gae = deltas[t] + gamma_lambda * gae;
         out[t] = values[t] + gae;
     }
+    Ok(())
 }
 // ANCHOR_END: value_targets
 
 /// Centered ranks in `[-0.5, 0.5]` (Salimans et al. 2017): the smallest value gets −0.5, the
 /// largest +0.5; ties are broken by position, so the result is deterministic.
-pub fn centered_ranks(xs: &[f64], order: &mut Vec<usize>, out: &mut [f64]) {
+///
+/// # Errors
+/// `out` not as long as `xs`.
+pub fn centered_ranks(xs: &[f64], order: &mut Vec<usize>, out: &mut [f64]) -> Result<()> {
+    check_len("centered ranks", xs.len(), out.len())?;
     order.clear();
     order.extend(0..xs.len());
     order.sort_by(|&a, &b| xs[a].total_cmp(&xs[b]).then(a.cmp(&b)));
@@ -72,6 +93,28 @@ pub fn centered_ranks(xs: &[f64], order: &mut Vec<usize>, out: &mut [f64]) {
     for (rank, &i) in order.iter().enumerate() {
         out[i] = rank as f64 / denom - 0.5;
     }
+    Ok(())
+}
+
+/// Top-b direction sifting: zeroes all but `b` of `weights` (the highest, or the largest in
+/// magnitude, by `by`; ties go to the earlier position, so the result is deterministic).
+/// Returns how many are kept, `min(b, len)`. `order` is scratch.
+pub fn sift_top_b(weights: &mut [f64], b: usize, by: SiftBy, order: &mut Vec<usize>) -> usize {
+    let n = weights.len();
+    if b >= n {
+        return n;
+    }
+    let key = |x: f64| match by {
+        SiftBy::Advantage => x,
+        SiftBy::Magnitude => x.abs(),
+    };
+    order.clear();
+    order.extend(0..n);
+    order.sort_by(|&a, &c| key(weights[c]).total_cmp(&key(weights[a])).then(a.cmp(&c)));
+    for &i in &order[b..] {
+        weights[i] = 0.0;
+    }
+    b
 }
 
 /// Z-score normalization in place: `(x − mean) / (std + 1e-8)`.
@@ -103,7 +146,7 @@ mod tests {
 
     fn deltas() -> [f64; 6] {
         let mut d = [0.0; 6];
-        td_residuals(&R, &V, &NEXT, G, &mut d);
+        td_residuals(&R, &V, &NEXT, G, &mut d).unwrap();
         d
     }
 
@@ -140,7 +183,7 @@ mod tests {
         let d = deltas();
         let gl = G * L;
         let mut out = [0.0; 6];
-        value_targets(&d, &V, &END, gl, &mut out);
+        value_targets(&d, &V, &END, gl, &mut out).unwrap();
         let by_hand = [
             0.5 + 1.85 + gl * 2.75 + gl * gl * 0.5, // episode A
             1.5 + 2.75 + gl * 0.5,
@@ -158,7 +201,7 @@ mod tests {
     fn ranks_and_zscore() {
         let mut order = Vec::new();
         let mut out = [0.0; 4];
-        centered_ranks(&[3.0, -1.0, 10.0, 0.0], &mut order, &mut out);
+        centered_ranks(&[3.0, -1.0, 10.0, 0.0], &mut order, &mut out).unwrap();
         assert_eq!(
             out,
             [1.0 / 3.0 - 0.5 + 1.0 / 3.0, -0.5, 0.5, 1.0 / 3.0 - 0.5]
@@ -167,5 +210,27 @@ mod tests {
         z_normalize(&mut z);
         assert!((z.iter().sum::<f64>()).abs() < 1e-12);
         assert!((z[2] - 1.224744871391589).abs() < 1e-6);
+    }
+
+    #[test]
+    fn top_b_keeps_the_highest_or_the_largest() {
+        let w = [0.5, -2.0, 1.5, -0.1, 1.5, 0.0];
+        let mut order = Vec::new();
+        // The highest advantages (the paper's): 1.5, 1.5, 0.5.
+        let mut a = w;
+        assert_eq!(sift_top_b(&mut a, 3, SiftBy::Advantage, &mut order), 3);
+        assert_eq!(a, [0.5, 0.0, 1.5, 0.0, 1.5, 0.0]);
+        // By magnitude: -2.0, then the two 1.5s.
+        let mut m = w;
+        assert_eq!(sift_top_b(&mut m, 3, SiftBy::Magnitude, &mut order), 3);
+        assert_eq!(m, [0.0, -2.0, 1.5, 0.0, 1.5, 0.0]);
+        // A tie at the cut goes to the earlier position.
+        let mut t = w;
+        sift_top_b(&mut t, 1, SiftBy::Advantage, &mut order);
+        assert_eq!(t, [0.0, 0.0, 1.5, 0.0, 0.0, 0.0]);
+        // b at or above the count keeps everything.
+        let mut all = w;
+        assert_eq!(sift_top_b(&mut all, 9, SiftBy::Advantage, &mut order), 6);
+        assert_eq!(all, w);
     }
 }

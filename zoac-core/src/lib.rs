@@ -32,7 +32,9 @@ pub mod simd;
 pub mod theory;
 pub mod trainer;
 
-pub use config::{Algorithm, ArsConfig, EsConfig, ObsNormConfig, Shaping, TrainConfig, ZoacConfig};
+pub use config::{
+    Algorithm, ArsConfig, EsConfig, ObsNormConfig, Shaping, SiftBy, TrainConfig, ZoacConfig,
+};
 pub use critic::{Critic, FitReport};
 pub use dist::{Comm, SingleProcess};
 pub use env::{BoxSpace, Env, EnvFactory, EnvSnapshot, Step};

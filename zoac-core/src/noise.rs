@@ -120,7 +120,12 @@ impl NoiseTable {
                     if coef == 0.0 {
                         continue;
                     }
-                    let e = self.slice(index[j] + off, g.len())?;
+                    let start = index[j].checked_add(off).ok_or(Error::LengthMismatch {
+                        name: "noise slice",
+                        expected: usize::MAX,
+                        got: self.data.len(),
+                    })?;
+                    let e = self.slice(start, g.len())?;
                     for (x, &v) in g.iter_mut().zip(e) {
                         *x += coef * f64::from(v);
                     }

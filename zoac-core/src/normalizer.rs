@@ -46,12 +46,33 @@ impl RunningStat {
         }
     }
 
+    /// Checks a statistic loaded from elsewhere (a checkpoint, another process): `dim`
+    /// coordinates in both vectors, a finite mean, finite non-negative squared deviations.
+    ///
+    /// # Errors
+    /// The first length or value that does not fit.
+    pub fn validate(&self, dim: usize) -> Result<()> {
+        check_len("running statistic mean", dim, self.mean.len())?;
+        check_len("running statistic m2", dim, self.m2.len())?;
+        crate::error::check_finite("running statistic mean", &self.mean)?;
+        if let Some(v) = self.m2.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+            return Err(Error::invalid(
+                "running statistic m2",
+                v,
+                "must be finite and >= 0",
+            ));
+        }
+        Ok(())
+    }
+
     /// Merges `other` into `self` (Chan et al. 1979).
     ///
     /// # Errors
-    /// A dimension mismatch.
+    /// A dimension mismatch (of either vector).
     pub fn merge(&mut self, other: &RunningStat) -> Result<()> {
         check_len("running statistic", self.dim(), other.dim())?;
+        check_len("running statistic m2", self.dim(), self.m2.len())?;
+        check_len("running statistic m2", self.dim(), other.m2.len())?;
         if other.count == 0 {
             return Ok(());
         }
@@ -132,7 +153,7 @@ impl ObsNormalizer {
     /// Normalizes `raw` into `out`.
     ///
     /// # Errors
-    /// A length mismatch.
+    /// A length mismatch, or (when enabled) a clip that is not > 0 or std of the wrong length.
     #[inline]
     pub fn normalize(&self, raw: &[f64], out: &mut [f64]) -> Result<()> {
         check_len("observation", self.dim(), raw.len())?;
@@ -140,6 +161,11 @@ impl ObsNormalizer {
         if !self.enabled {
             out.copy_from_slice(raw);
             return Ok(());
+        }
+        check_len("normalizer std", self.dim(), self.std.len())?;
+        // `clamp` panics on a NaN or negative bound; the fields are public.
+        if self.clip.is_nan() || self.clip <= 0.0 {
+            return Err(Error::invalid("normalizer.clip", self.clip, "must be > 0"));
         }
         for (((o, &x), &m), &s) in out.iter_mut().zip(raw).zip(&self.mean).zip(&self.std) {
             *o = ((x - m) / s).clamp(-self.clip, self.clip);

@@ -58,8 +58,14 @@ impl<E: Env, P: Policy> Estimator<'_, E, P> {
     /// steps, each ε weighted by its residual `Σ_k γ^k δ_k` under `critic` (V = 0 without
     /// one): adds `scale · w · ε` to `g` for every segment. Records α and β in `seen`.
     ///
+    /// The trajectory stays within one episode: if the episode ends first, its last segment
+    /// is cut there (after a termination the next value is 0, after a truncation the critic's
+    /// value of the final observation) and the trajectory ends with it. Returns the number of
+    /// steps taken.
+    ///
     /// # Errors
-    /// A task, policy or critic failure; `segment_len` of 0.
+    /// A task, policy or critic failure; `segment_len` of 0, `steps` not a multiple of it, or
+    /// `g` not of θ's length.
     pub fn add_trajectory<C: Critic + ?Sized>(
         &mut self,
         mut critic: Option<&mut C>,
@@ -67,15 +73,24 @@ impl<E: Env, P: Policy> Estimator<'_, E, P> {
         segment_len: usize,
         scale: f64,
         g: &mut [f64],
-    ) -> Result<()> {
+    ) -> Result<usize> {
         if segment_len == 0 {
             return Err(crate::Error::invalid("segment_len", 0, "must be >= 1"));
         }
+        if !self.steps.is_multiple_of(segment_len) {
+            return Err(crate::Error::invalid(
+                "steps",
+                self.steps,
+                "must be a multiple of segment_len",
+            ));
+        }
         let (od, d) = (self.env.obs_dim(), self.theta.len());
+        crate::error::check_len("gradient", d, g.len())?;
         let (mut raw, mut s, mut a) = (vec![0.0; od], vec![0.0; od], vec![0.0; self.env.act_dim()]);
         let (mut v, mut delta) = (vec![0.0; segment_len + 1], vec![0.0; segment_len]);
         let (mut states, mut rewards, mut th) = (Vec::new(), Vec::new(), vec![0.0; d]);
         self.env.reset(Some(seed), &mut raw)?;
+        let mut taken = 0;
         for _ in 0..self.steps / segment_len {
             let eps = self
                 .noise
@@ -88,39 +103,60 @@ impl<E: Env, P: Policy> Estimator<'_, E, P> {
             states.clear();
             rewards.clear();
             states.extend_from_slice(&s);
+            let (mut done, mut terminated) = (false, false);
             for _ in 0..segment_len {
                 self.policy.act(&s, &mut a)?;
-                rewards.push(self.env.step(&a, &mut raw)?.reward); // s_0..=s_len, r_0..r_{len−1}
+                let st = self.env.step(&a, &mut raw)?;
+                rewards.push(st.reward); // s_0..=s_k, r_0..r_{k−1}
                 self.normalizer.normalize(&raw, &mut s)?;
                 states.extend_from_slice(&s);
+                if st.done() {
+                    (done, terminated) = (true, st.terminated);
+                    break;
+                }
             }
+            let k = rewards.len();
+            taken += k;
+            v.iter_mut().for_each(|x| *x = 0.0);
             if let Some(c) = critic.as_deref_mut() {
-                c.values(&states, &mut v)?; // V(s_0..=s_len); V = 0 without a critic
+                c.values(&states, &mut v[..=k])?; // V(s_0..=s_k); V = 0 without a critic
+            }
+            if terminated {
+                v[k] = 0.0;
             }
             self.seen.reward = rewards.iter().fold(self.seen.reward, |m, r| m.max(r.abs()));
-            self.seen.value = v.iter().fold(self.seen.value, |m, x| m.max(x.abs()));
-            td_residuals(&rewards, &v[..segment_len], &v[1..], self.gamma, &mut delta);
-            let w = scale * segment_advantage(&delta, self.gamma);
+            self.seen.value = v[..=k].iter().fold(self.seen.value, |m, x| m.max(x.abs()));
+            td_residuals(&rewards, &v[..k], &v[1..=k], self.gamma, &mut delta[..k])?;
+            let w = scale * segment_advantage(&delta[..k], self.gamma);
             g.iter_mut()
                 .zip(eps)
                 .for_each(|(g, &n)| *g += w * f64::from(n));
+            if done {
+                break;
+            }
         }
-        Ok(())
+        Ok(taken)
     }
 }
 // ANCHOR_END: trajectory
 
 /// `Var(g)`: the trace of the covariance of independent estimates,
 /// `Σ_l E[g_l²] − (E g_l)²` (the paper's definition). 0 for fewer than one estimate.
-pub fn trace_variance(estimates: &[Vec<f64>]) -> f64 {
+///
+/// # Errors
+/// Estimates of different lengths.
+pub fn trace_variance(estimates: &[Vec<f64>]) -> Result<f64> {
     let k = estimates.len() as f64;
     let d = estimates.first().map_or(0, Vec::len);
-    (0..d)
+    for e in estimates {
+        crate::error::check_len("gradient estimate", d, e.len())?;
+    }
+    Ok((0..d)
         .map(|l| {
             let m = estimates.iter().map(|g| g[l]).sum::<f64>() / k;
             estimates.iter().map(|g| g[l] * g[l]).sum::<f64>() / k - m * m
         })
-        .sum()
+        .sum())
 }
 
 /// Theorem 1, Eq. 11: `(1 − γ^{NH})² α² d / (n σ² (1 − γ)²)` for ES with `n` trajectories of
@@ -162,9 +198,10 @@ mod tests {
     #[test]
     fn trace_variance_by_hand() {
         // Coordinates (1, 3) and (2, 2): variances 0.25 and 0.25.
-        let v = trace_variance(&[vec![1.0, 2.0], vec![3.0, 2.0]]);
+        let v = trace_variance(&[vec![1.0, 2.0], vec![3.0, 2.0]]).unwrap();
         assert!((v - 1.0).abs() < 1e-12, "{v}");
-        assert_eq!(trace_variance(&[]), 0.0);
+        assert_eq!(trace_variance(&[]).unwrap(), 0.0);
+        assert!(trace_variance(&[vec![1.0, 2.0], vec![3.0]]).is_err());
     }
 
     #[test]

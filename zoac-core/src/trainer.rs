@@ -28,12 +28,14 @@
 //! feature); every rank replicates the rest and the result stays bit-identical to the one-process
 //! run (see [`crate::dist`]).
 
-use crate::config::{Algorithm, Shaping, TrainConfig};
+use crate::config::{Algorithm, Shaping, SiftBy, TrainConfig};
 use crate::critic::Critic;
 use crate::dist::{Comm, Dec, Enc, SingleProcess, block, fingerprint, parts};
 use crate::env::{Env, EnvFactory};
 use crate::error::{Error, Result, check_finite, check_len};
-use crate::gae::{centered_ranks, segment_advantage, td_residuals, value_targets, z_normalize};
+use crate::gae::{
+    centered_ranks, segment_advantage, sift_top_b, td_residuals, value_targets, z_normalize,
+};
 use crate::mlp_critic::MlpCritic;
 use crate::noise::NoiseTable;
 use crate::normalizer::{ObsNormalizer, RunningStat};
@@ -72,8 +74,8 @@ pub struct IterReport {
     pub eval_return: Option<f64>,
     /// The critic's bias on this evaluation's episodes (the paper's Fig. 6): the mean over
     /// their states of `V_w(s) − V^π(s)`, with `V^π(s)` the discounted reward-to-go of the
-    /// noise-free policy along the episode and `V_w` the critic after its fit on this
-    /// iteration's data. States of an episode cut off by its time limit count only while the
+    /// noise-free policy along the episode (of the rewards the critic learns, `reward −
+    /// reward_shift`) and `V_w` the critic after its fit on this iteration's data. States of an episode cut off by its time limit count only while the
     /// rewards after the cut would weigh at most [`BIAS_TAIL`] (with γ = 0.99 all but the
     /// last 458); a terminated episode counts every state. ZOAC with a critic only; `None`
     /// without an evaluation or when no state counts.
@@ -396,6 +398,13 @@ fn run_episode_recorded<E: Env + ?Sized, P: Policy + ?Sized>(
             return Ok((ret, t + 1));
         }
     }
+    if env.max_episode_steps().is_none() {
+        return Err(Error::invalid(
+            "max_steps",
+            max_steps,
+            "the episode of a task without a time limit ran this long without ending",
+        ));
+    }
     Ok((ret, max_steps))
 }
 
@@ -419,7 +428,9 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     best_normalizer: Option<ObsNormalizer>,
     wall_before: f64,
     started: Instant,
-    max_episode_steps: usize,
+    /// The evaluation episodes' horizon: the task's time limit (`None`: the task has none, and
+    /// evaluation is refused).
+    max_episode_steps: Option<usize>,
     // Per-iteration scratch, reused.
     seg_index: Vec<usize>,
     seg_sign: Vec<f64>,
@@ -534,17 +545,24 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         check_finite("initial parameters", &theta)?;
         let noise = NoiseTable::new(config.noise_table_size, config.seed)?;
         noise.check_dim(d)?;
-        let max_episode_steps = match (&config.algorithm, probe.max_episode_steps()) {
-            (_, Some(t)) => t,
-            (Algorithm::Zoac(_), None) => usize::MAX,
-            (_, None) => {
+        let max_episode_steps = probe.max_episode_steps();
+        if max_episode_steps.is_none() {
+            if !matches!(config.algorithm, Algorithm::Zoac(_)) {
                 return Err(Error::invalid(
                     "algorithm",
                     config.algorithm.name(),
                     "episode-wise perturbation (ES/ARS) needs a task with a time limit",
                 ));
             }
-        };
+            if config.eval_every > 0 {
+                return Err(Error::invalid(
+                    "eval_every",
+                    config.eval_every,
+                    "evaluation runs whole episodes and needs a task with a time limit: \
+                     give the task a max_episode_steps, or set eval_every = 0",
+                ));
+            }
+        }
         let actor_opt = match &config.algorithm {
             Algorithm::Zoac(z) => Some(Adam::new(d, z.actor)?),
             Algorithm::Es(e) => Some(Adam::new(d, e.optimizer)?),
@@ -621,6 +639,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// # Errors
     /// A checkpoint that does not fit the task or policy.
     pub fn resume(ckpt: Checkpoint<C>, factory: F, policy: P) -> Result<Self> {
+        // A checkpoint is a file: its config enters here as a new one would.
+        ckpt.config.validate()?;
         let wants_critic = matches!(&ckpt.config.algorithm, Algorithm::Zoac(z) if z.use_critic);
         if wants_critic != ckpt.critic.is_some() {
             return Err(Error::CheckpointMismatch(format!(
@@ -650,6 +670,39 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             return Err(Error::CheckpointMismatch(
                 "actor optimizer state does not fit the algorithm".into(),
             ));
+        }
+        if let Some(opt) = &ckpt.actor_opt {
+            check_len("checkpoint actor optimizer", t.theta.len(), opt.dim())?;
+        }
+        let od = t.normalizer.dim();
+        ckpt.obs_stat.validate(od)?;
+        if ckpt.normalizer.enabled != t.normalizer.enabled {
+            return Err(Error::CheckpointMismatch(
+                "the normalizer's on/off does not fit the config's obs_norm.enabled".into(),
+            ));
+        }
+        match (&ckpt.best_theta, &ckpt.best_normalizer) {
+            (None, None) => {}
+            (Some(b), Some(n)) => {
+                check_len("checkpoint best theta", t.theta.len(), b.len())?;
+                check_finite("checkpoint best theta", b)?;
+                check_len("checkpoint best normalizer", od, n.dim())?;
+                n.validate()?;
+            }
+            _ => {
+                return Err(Error::CheckpointMismatch(
+                    "the best policy's parameters and normalizer must be saved together".into(),
+                ));
+            }
+        }
+        if let Some(b) = ckpt.best_eval
+            && !b.is_finite()
+        {
+            return Err(Error::NonFinite {
+                what: "checkpoint best evaluation return",
+                index: 0,
+                value: b,
+            });
         }
         t.actor_opt = ckpt.actor_opt;
         t.obs_stat = ckpt.obs_stat;
@@ -780,12 +833,14 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 values: Vec::new(),
             });
         }
-        let (seed, theta, normalizer, max_steps) = (
-            self.config.seed,
-            &self.theta,
-            &self.normalizer,
-            self.max_episode_steps,
-        );
+        let Some(max_steps) = self.max_episode_steps else {
+            return Err(Error::invalid(
+                "max_episode_steps",
+                "none",
+                "evaluation runs whole episodes and needs a task with a time limit",
+            ));
+        };
+        let (seed, theta, normalizer) = (self.config.seed, &self.theta, &self.normalizer);
         self.eval_slots[..k]
             .par_iter_mut()
             .enumerate()
@@ -874,7 +929,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// The critic's bias on the episodes just recorded by `evaluate_episodes(true)`: per
     /// episode the sums of `V_w − V^π` and `V^π` over its counted states and their count,
     /// gathered over the ranks in seed order (one exchange), then the state-weighted means.
-    fn value_bias(&mut self, gamma: f64) -> Result<Option<ValueBias>> {
+    fn value_bias(&mut self, gamma: f64, reward_shift: f64) -> Result<Option<ValueBias>> {
         let all = self.config.eval_episodes;
         let k = block(all, self.comm.size(), self.comm.rank()).len();
         let horizon = bias_horizon(gamma);
@@ -896,7 +951,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             };
             let (mut g, mut diff, mut vpi) = (0.0, 0.0, 0.0);
             for t in (0..n).rev() {
-                g = rec.rewards[t] + gamma * g;
+                g = (rec.rewards[t] - reward_shift) + gamma * g;
                 if t < counted {
                     diff += slot.values[t] - g;
                     vpi += g;
@@ -1091,15 +1146,15 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             // The critic's bias needs the critic fitted on this iteration's data: the pending
             // fit runs now instead of beside the next rollouts (the same result either way).
             let gamma = match &self.config.algorithm {
-                Algorithm::Zoac(z) if self.critic.is_some() => Some(z.gamma),
+                Algorithm::Zoac(z) if self.critic.is_some() => Some((z.gamma, z.reward_shift)),
                 _ => None,
             };
             if gamma.is_some() {
                 self.flush()?;
             }
             let rets = self.evaluate_episodes(gamma.is_some())?;
-            if let Some(g) = gamma {
-                bias = self.value_bias(g)?;
+            if let Some((g, shift)) = gamma {
+                bias = self.value_bias(g, shift)?;
             }
             let mean = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
             if self.best_eval.is_none_or(|b| mean > b) {
@@ -1303,7 +1358,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 &w.next_values,
                 z.gamma,
                 &mut w.deltas,
-            );
+            )?;
             for s in &w.segments {
                 self.seg_index.push(s.noise_index);
                 self.seg_sign.push(s.sign);
@@ -1319,7 +1374,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                     &w.ends,
                     gl_target,
                     &mut w.targets,
-                );
+                )?;
                 self.fit_obs.extend_from_slice(&w.obs[..steps * od]);
                 self.fit_targets.extend_from_slice(&w.targets);
             }
@@ -1334,7 +1389,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         }
 
         // 5. Actor step along Eq. 16 (zeroth order).
-        let count = self.shape_weights(z.shaping, z.top_b);
+        let count = self.shape_weights(z.shaping, z.top_b.map(|b| (b, z.top_b_by)))?;
         let scale = 1.0 / (count as f64 * z.sigma);
         let grad_norm = self.accumulate_gradient(scale)?;
         for (s, g) in self.step_dir.iter_mut().zip(&self.grad) {
@@ -1346,33 +1401,23 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         Ok((grad_norm, critic_loss))
     }
 
-    /// Shapes `seg_weight` in place; zeroes all but the top-b by |weight|. Returns the divisor.
-    fn shape_weights(&mut self, shaping: Shaping, top_b: Option<usize>) -> usize {
+    /// Shapes `seg_weight` in place; zeroes all but the top b (by weight or by |weight|).
+    /// Returns the divisor.
+    fn shape_weights(&mut self, shaping: Shaping, top_b: Option<(usize, SiftBy)>) -> Result<usize> {
         match shaping {
             Shaping::ZScore => z_normalize(&mut self.seg_weight),
             Shaping::CenteredRank => {
                 self.ranks.clear();
                 self.ranks.resize(self.seg_weight.len(), 0.0);
-                centered_ranks(&self.seg_weight, &mut self.order, &mut self.ranks);
+                centered_ranks(&self.seg_weight, &mut self.order, &mut self.ranks)?;
                 self.seg_weight.copy_from_slice(&self.ranks);
             }
             Shaping::None => {}
         }
-        let n = self.seg_weight.len();
-        match top_b {
-            Some(b) if b < n => {
-                self.order.clear();
-                self.order.extend(0..n);
-                let w = &self.seg_weight;
-                self.order
-                    .sort_by(|&a, &c| w[c].abs().total_cmp(&w[a].abs()).then(a.cmp(&c)));
-                for &i in &self.order[b..] {
-                    self.seg_weight[i] = 0.0;
-                }
-                b
-            }
-            _ => n,
-        }
+        Ok(match top_b {
+            Some((b, by)) => sift_top_b(&mut self.seg_weight, b, by, &mut self.order),
+            None => self.seg_weight.len(),
+        })
     }
 
     /// `grad = scale · Σ_j weight_j · sign_j · ε_j` (Eq. 16). Returns its norm.
@@ -1438,7 +1483,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
 
     fn iterate_es(&mut self, e: &crate::config::EsConfig) -> Result<f64> {
         self.episodic_rollouts(e.sigma, e.reward_shift, e.directions)?;
-        let count = self.shape_weights(e.shaping, None);
+        let count = self.shape_weights(e.shaping, None)?;
         let grad_norm = self.accumulate_gradient(1.0 / (count as f64 * e.sigma))?;
         for ((s, g), th) in self.step_dir.iter_mut().zip(&self.grad).zip(&self.theta) {
             *s = -g + e.l2 * th;

@@ -297,6 +297,125 @@ impl zoac_core::Env for WideEnv {
     }
 }
 
+/// `Reach` without a time limit (it still terminates when the mass leaves the box).
+struct Unlimited(Reach);
+impl zoac_core::Env for Unlimited {
+    fn obs_dim(&self) -> usize {
+        self.0.obs_dim()
+    }
+    fn act_dim(&self) -> usize {
+        self.0.act_dim()
+    }
+    fn action_space(&self) -> zoac_core::BoxSpace {
+        self.0.action_space()
+    }
+    fn observation_space(&self) -> zoac_core::BoxSpace {
+        self.0.observation_space()
+    }
+    fn max_episode_steps(&self) -> Option<usize> {
+        None
+    }
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> zoac_core::Result<()> {
+        self.0.reset(seed, obs)
+    }
+    fn step(&mut self, a: &[f64], obs: &mut [f64]) -> zoac_core::Result<zoac_core::Step> {
+        let mut st = self.0.step(a, obs)?;
+        st.truncated = false;
+        Ok(st)
+    }
+}
+
+#[test]
+fn a_task_without_a_time_limit_trains_but_is_not_evaluated() {
+    let unlimited = || Ok(Unlimited(Reach::new(40)));
+    // Evaluation would run until the episode ends, which it need not: refused up front.
+    let e = Trainer::new(zoac_config(1), unlimited, lin())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("eval_every") && e.contains("time limit"), "{e}");
+    // Without evaluation ZOAC trains (its segments need no episode end)...
+    let mut c = zoac_config(1);
+    c.eval_every = 0;
+    let mut t = Trainer::new(c, unlimited, lin()).unwrap();
+    let r = t.iterate().unwrap();
+    assert!(r.env_steps > 0 && r.eval_return.is_none());
+    // ...and an explicit evaluation is an error, not an endless loop.
+    let e = t.evaluate().unwrap_err().to_string();
+    assert!(e.contains("time limit"), "{e}");
+    // ES perturbs per episode and needs the limit whatever the evaluation.
+    let mut es = es_config(1, 0.0);
+    es.eval_every = 0;
+    let e = Trainer::new(es, unlimited, lin())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("algorithm"), "{e}");
+    // `run_episode` itself reports an episode that outlasts its step cap on such a task.
+    let mut env = Unlimited(Reach::new(40));
+    let mut still = common::Lin { w: vec![0.0; 6] };
+    let norm = zoac_core::ObsNormalizer::identity(3, false, 10.0);
+    let noise = zoac_core::trainer::EpisodeNoise {
+        obs_std: 0.0,
+        rng: None,
+    };
+    let e = zoac_core::trainer::run_episode(&mut env, &mut still, &norm, 1, 50, noise)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("max_steps") && e.contains("50"), "{e}");
+}
+
+#[test]
+fn a_checkpoint_is_checked_before_it_is_resumed() {
+    use zoac_core::mlp_critic::MlpCritic;
+    let mut t = Trainer::new(zoac_config(1), factory(), lin()).unwrap();
+    for _ in 0..2 {
+        t.iterate().unwrap();
+    }
+    let ck: Checkpoint<MlpCritic> = t.checkpoint().unwrap();
+    assert!(Trainer::resume(ck.clone(), factory(), lin()).is_ok());
+    let refused = |ck: Checkpoint<MlpCritic>| {
+        Trainer::resume(ck, factory(), lin())
+            .err()
+            .expect("refused")
+            .to_string()
+    };
+    // Its config is validated as a new run's is (a clip of −1 would panic in `clamp`).
+    let mut bad = ck.clone();
+    bad.config.obs_norm.clip = -1.0;
+    let e = refused(bad);
+    assert!(e.contains("obs_norm.clip"), "{e}");
+    let mut bad = ck.clone();
+    if let Algorithm::Zoac(z) = &mut bad.config.algorithm {
+        z.rollout_len = 0;
+    }
+    assert!(refused(bad).contains("rollout_len"));
+    // The running statistic, the actor's optimizer and the best policy fit the run.
+    let mut bad = ck.clone();
+    bad.obs_stat.m2.pop();
+    assert!(refused(bad).contains("m2"));
+    let mut bad = ck.clone();
+    bad.obs_stat.mean[1] = f64::NAN;
+    assert!(refused(bad).contains("non-finite"));
+    let mut bad = ck.clone();
+    bad.actor_opt =
+        Some(zoac_core::optim::Adam::new(5, zoac_core::optim::AdamConfig::default()).unwrap());
+    assert!(refused(bad).contains("actor optimizer"));
+    let mut bad = ck.clone();
+    bad.best_theta = Some(vec![0.0; 5]);
+    bad.best_normalizer = Some(ck.normalizer.clone());
+    assert!(refused(bad).contains("best theta"));
+    let mut bad = ck.clone();
+    bad.best_theta = Some(vec![0.0; 6]);
+    bad.best_normalizer = None;
+    assert!(refused(bad).contains("together"));
+    // A normalizer with a bad clip is refused by `normalize` too, never a panic.
+    let mut n = ck.normalizer.clone();
+    n.clip = f64::NAN;
+    let mut out = vec![0.0; 3];
+    assert!(n.normalize(&[0.0, 1.0, 2.0], &mut out).is_err());
+}
+
 /// ZOAC with γ = 0.5 (so a state 7 steps before the 40-step time limit already counts towards
 /// the critic's bias: 0.5⁷ ≤ 0.01 < 0.5⁶), evaluated every iteration.
 fn bias_config() -> TrainConfig {
@@ -312,72 +431,80 @@ fn bias_config() -> TrainConfig {
 fn critic_bias_equals_a_direct_computation() {
     use zoac_core::seed::{Stream, derive_seed};
     use zoac_core::{Critic, Env, Policy};
-    let c = bias_config();
     let gamma: f64 = 0.5;
-    let mut t = Trainer::new(c.clone(), factory(), lin()).unwrap();
-    let mut seen = 0;
-    for _ in 0..5 {
-        let r = t.iterate().unwrap();
-        // The engine flushed the fit on this iteration's data before evaluating.
-        assert_eq!(t.flush().unwrap(), None);
-        let mut critic = t.critic().unwrap().clone();
-        let mut policy = t.policy().unwrap();
-        let norm = t.normalizer().clone();
-        // Replay the evaluation episodes (their seeds are the engine's evaluation seeds).
-        let (mut diff, mut vpi, mut count) = (0.0, 0.0, 0usize);
-        let mut rets = Vec::new();
-        for j in 0..c.eval_episodes {
-            let mut env = Reach::new(40);
-            let (mut raw, mut x, mut a) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 2]);
-            env.reset(
-                Some(derive_seed(c.seed, Stream::EvalReset, j as u64, 0, 0)),
-                &mut raw,
-            )
-            .unwrap();
-            let (mut states, mut rewards) = (Vec::new(), Vec::new());
-            let terminated = loop {
-                norm.normalize(&raw, &mut x).unwrap();
-                states.extend_from_slice(&x);
-                policy.act(&x, &mut a).unwrap();
-                let st = env.step(&a, &mut raw).unwrap();
-                rewards.push(st.reward);
-                if st.done() {
-                    break st.terminated;
-                }
-            };
-            rets.push(rewards.iter().sum::<f64>());
-            let n = rewards.len();
-            let mut v = vec![0.0; n];
-            critic.values(&states, &mut v).unwrap();
-            for (s, &vs) in v.iter().enumerate() {
-                // V^π by the definition, forward: Σ_k γ^k r_{s+k} over the episode.
-                let g: f64 = (s..n)
-                    .map(|k| gamma.powi((k - s) as i32) * rewards[k])
-                    .sum();
-                // A truncated episode's state counts when the unseen rewards weigh ≤ 1 %.
-                if terminated || gamma.powi((n - s) as i32) <= 0.01 {
-                    diff += vs - g;
-                    vpi += g;
-                    count += 1;
+    // With a reward shift the critic learns `r − shift`: V^π is of the same rewards, while the
+    // evaluation return stays the task's.
+    for shift in [0.0, 0.7] {
+        let mut c = bias_config();
+        if let Algorithm::Zoac(z) = &mut c.algorithm {
+            z.reward_shift = shift;
+        }
+        let mut t = Trainer::new(c.clone(), factory(), lin()).unwrap();
+        let mut seen = 0;
+        for _ in 0..5 {
+            let r = t.iterate().unwrap();
+            // The engine flushed the fit on this iteration's data before evaluating.
+            assert_eq!(t.flush().unwrap(), None);
+            let mut critic = t.critic().unwrap().clone();
+            let mut policy = t.policy().unwrap();
+            let norm = t.normalizer().clone();
+            // Replay the evaluation episodes (their seeds are the engine's evaluation seeds).
+            let (mut diff, mut vpi, mut count) = (0.0, 0.0, 0usize);
+            let mut rets = Vec::new();
+            for j in 0..c.eval_episodes {
+                let mut env = Reach::new(40);
+                let (mut raw, mut x, mut a) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 2]);
+                env.reset(
+                    Some(derive_seed(c.seed, Stream::EvalReset, j as u64, 0, 0)),
+                    &mut raw,
+                )
+                .unwrap();
+                let (mut states, mut rewards) = (Vec::new(), Vec::new());
+                let terminated = loop {
+                    norm.normalize(&raw, &mut x).unwrap();
+                    states.extend_from_slice(&x);
+                    policy.act(&x, &mut a).unwrap();
+                    let st = env.step(&a, &mut raw).unwrap();
+                    rewards.push(st.reward);
+                    if st.done() {
+                        break st.terminated;
+                    }
+                };
+                rets.push(rewards.iter().sum::<f64>());
+                let n = rewards.len();
+                let mut v = vec![0.0; n];
+                critic.values(&states, &mut v).unwrap();
+                for (s, &vs) in v.iter().enumerate() {
+                    // V^π by the definition, forward: Σ_k γ^k r_{s+k} over the episode.
+                    let g: f64 = (s..n)
+                        .map(|k| gamma.powi((k - s) as i32) * (rewards[k] - shift))
+                        .sum();
+                    // A truncated episode's state counts when the unseen rewards weigh ≤ 1 %.
+                    if terminated || gamma.powi((n - s) as i32) <= 0.01 {
+                        diff += vs - g;
+                        vpi += g;
+                        count += 1;
+                    }
                 }
             }
+            let mean = rets.iter().sum::<f64>() / rets.len() as f64;
+            assert!(
+                (r.eval_return.unwrap() - mean).abs() < 1e-9,
+                "the replay is the evaluation"
+            );
+            assert!(count > 0);
+            let (bias, value) = (r.value_bias.unwrap(), r.value_pi.unwrap());
+            assert!(
+                (bias - diff / count as f64).abs() < 1e-9,
+                "{bias} vs {}",
+                diff / count as f64
+            );
+            assert!((value - vpi / count as f64).abs() < 1e-9);
+            seen += 1;
         }
-        let mean = rets.iter().sum::<f64>() / rets.len() as f64;
-        assert!(
-            (r.eval_return.unwrap() - mean).abs() < 1e-9,
-            "the replay is the evaluation"
-        );
-        assert!(count > 0);
-        let (bias, value) = (r.value_bias.unwrap(), r.value_pi.unwrap());
-        assert!(
-            (bias - diff / count as f64).abs() < 1e-9,
-            "{bias} vs {}",
-            diff / count as f64
-        );
-        assert!((value - vpi / count as f64).abs() < 1e-9);
-        seen += 1;
+        assert_eq!(seen, 5);
     }
-    assert_eq!(seen, 5);
+    let c = bias_config();
     // γ = 0.99 and 40-step episodes that (almost) never terminate: no state's value is known
     // to 1 %, so there is no bias to report rather than a wrong one.
     let mut c99 = c.clone();

@@ -188,7 +188,11 @@ impl DecisionTable {
     }
 
     /// The cell `obs` falls into.
-    pub fn cell_of(&self, obs: &[f64]) -> usize {
+    ///
+    /// # Errors
+    /// `obs` not of the table's observation size.
+    pub fn cell_of(&self, obs: &[f64]) -> zoac_core::Result<usize> {
+        zoac_core::error::check_len("observation", self.obs_dim, obs.len())?;
         let mut cell = 0;
         for (k, (&i, &stride)) in self.obs_index.iter().zip(&self.stride).enumerate() {
             let x = obs.get(i).copied().unwrap_or(f64::NAN);
@@ -199,7 +203,7 @@ impl DecisionTable {
             let thr = self.sorted.get(a..b).unwrap_or(&[]);
             cell += stride * thr.partition_point(|&t| t <= x);
         }
-        cell
+        Ok(cell)
     }
 
     /// The thresholds in use, per input sorted, all inputs concatenated.
@@ -251,7 +255,7 @@ impl Policy for DecisionTable {
     }
     fn act(&mut self, obs: &[f64], action: &mut [f64]) -> zoac_core::Result<()> {
         check_act(self.obs_dim, self.act_dim, obs, action)?;
-        let c = self.cell_of(obs);
+        let c = self.cell_of(obs)?;
         let m = self.act_dim;
         let cell = self.theta.get(c * m..c * m + m).unwrap_or(&[]);
         for (((a, &v), &lo), &hi) in action.iter_mut().zip(cell).zip(&self.low).zip(&self.high) {
@@ -303,10 +307,12 @@ mod tests {
             ([7.0, 9.0, 3.0], 5),
             ([f64::NAN, 9.0, 3.0], 3),
         ] {
-            assert_eq!(t.cell_of(&obs), cell, "{obs:?}");
+            assert_eq!(t.cell_of(&obs).unwrap(), cell, "{obs:?}");
             t.act(&obs, &mut a).unwrap();
             assert_eq!(a[0], (10 + cell) as f64);
         }
+        // A short observation is an error, not bin 0.
+        assert!(t.cell_of(&[0.5, 9.0]).is_err());
         // Clamped to the bounds.
         t.set_params(&[99.0, 0.0, 0.0, 0.0, 0.0, -99.0]).unwrap();
         t.act(&[-2.0, 0.0, -1.0], &mut a).unwrap();

@@ -221,6 +221,9 @@ mod tests {
         assert!(Mlp::new(2, 1, &b, &cfg(vec![0], false), &mut rng).is_err());
         let inf = BoxSpace::uniform(1, f64::NEG_INFINITY, f64::INFINITY);
         assert!(Mlp::new(2, 1, &inf, &cfg(vec![4], false), &mut rng).is_err());
+        // Finite bounds whose width overflows would scale the output by ∞.
+        let wide = BoxSpace::uniform(1, -f64::MAX, f64::MAX);
+        assert!(Mlp::new(2, 1, &wide, &cfg(vec![4], false), &mut rng).is_err());
         assert!(Mlp::new(2, 2, &b, &cfg(vec![4], false), &mut rng).is_err());
         let bad_gain = MlpConfig {
             output_gain: f64::NAN,

@@ -229,6 +229,8 @@ impl Policy for Pid {
     }
     fn act(&mut self, obs: &[f64], action: &mut [f64]) -> zoac_core::Result<()> {
         check_act(self.obs_dim, self.act_dim, obs, action)?;
+        // A NaN would stay in the integral for the rest of the episode.
+        zoac_core::error::check_finite("observation", obs)?;
         let dt = self.dt;
         let mut start = 0;
         for (j, a) in action.iter_mut().enumerate() {
@@ -413,6 +415,40 @@ mod tests {
             assert_eq!(x, y);
         }
         assert!(q.set_episode_state(&[1.0]).is_err());
+    }
+
+    #[test]
+    fn a_nan_observation_is_refused_not_integrated() {
+        let mut p = one_channel(0.3, 0.1, 1.0, 1.0);
+        let mut a = [0.0];
+        p.act(&[0.1, 0.0], &mut a).unwrap();
+        let before = p.integral()[0];
+        let e = p.act(&[f64::NAN, 0.0], &mut a).unwrap_err().to_string();
+        assert!(e.contains("non-finite observation"), "{e}");
+        assert_eq!(p.integral()[0], before);
+    }
+
+    #[test]
+    fn a_normalized_pid_keeps_its_episode_state() {
+        use crate::NormalizedPolicy;
+        let norm = zoac_core::ObsNormalizer::identity(2, true, 10.0);
+        let mut p = NormalizedPolicy::new(one_channel(0.3, 0.1, 1.0, 1.0), norm).unwrap();
+        let mut a = [0.0];
+        for s in [0.1, 0.5, -0.3] {
+            p.act(&[s, 0.0], &mut a).unwrap();
+        }
+        let state = p.episode_state();
+        assert!(
+            !state.is_empty(),
+            "the wrapper forwards the PID's integrators"
+        );
+        let mut q = p.clone();
+        q.reset();
+        q.set_episode_state(&state).unwrap();
+        let (mut x, mut y) = ([0.0], [0.0]);
+        p.act(&[0.2, 0.0], &mut x).unwrap();
+        q.act(&[0.2, 0.0], &mut y).unwrap();
+        assert_eq!(x, y);
     }
 
     #[test]

@@ -79,6 +79,11 @@ pub fn quantize_symmetric(w: &[f64], bits: u8, out: &mut [f64]) {
         return;
     }
     let s = max / q;
+    if s.is_nan() || s <= 0.0 {
+        // A subnormal max|w| whose step rounds to 0: every level is 0 (and 0/0 would be NaN).
+        out.iter_mut().for_each(|o| *o = 0.0);
+        return;
+    }
     for (o, x) in out.iter_mut().zip(w) {
         *o = s * (x / s).round().clamp(-q, q);
     }
@@ -196,6 +201,21 @@ mod tests {
     use crate::Mlp;
     use rand::SeedableRng;
     use zoac_core::seed::ZRng;
+
+    #[test]
+    fn a_subnormal_scale_quantizes_to_zero_not_nan() {
+        let w = [5e-324, 0.0, -5e-324];
+        for bits in 2..=8 {
+            let mut q = [1.0; 3];
+            quantize_symmetric(&w, bits, &mut q);
+            // Either the exact levels (s = 5e-324 for bits = 2) or 0 where s rounds to 0.
+            assert!(
+                q.iter().all(|x| x.is_finite() && x.abs() <= 5e-324),
+                "bits {bits}: {q:?}"
+            );
+            assert_eq!(q[1], 0.0);
+        }
+    }
 
     #[test]
     fn ternary_levels() {

@@ -248,6 +248,12 @@ impl<P: Policy + Clone + 'static> Policy for NormalizedPolicy<P> {
     fn reset(&mut self) {
         self.inner.reset();
     }
+    fn episode_state(&self) -> Vec<f64> {
+        self.inner.episode_state()
+    }
+    fn set_episode_state(&mut self, state: &[f64]) -> zoac_core::Result<()> {
+        self.inner.set_episode_state(state)
+    }
     fn clone_box(&self) -> Box<dyn Policy> {
         Box::new(self.clone())
     }

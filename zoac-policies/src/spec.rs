@@ -173,8 +173,9 @@ fn parse_num<T: FromStr>(spec: &str, key: &str, v: &str) -> Result<T> {
 /// * JSON: a string starting with `{` is read as the serialized spec
 ///   (`{"kind": "pid", "dt": 0.05}`).
 /// * Short form: `KIND[:OPT,OPT,…]`, where KIND is one of [`KINDS`] and the options are
-///   * numbers: hidden sizes (`mlp`, `quantized-mlp`), e.g. `mlp:128,128`; `mlp:` with no
-///     numbers has no hidden layer;
+///   * numbers: hidden sizes (`mlp`, `quantized-mlp`), e.g. `mlp:128,128`, replacing the
+///     default (64, 64); without numbers the default stays (`mlp:no-ln`), and `mlp:` alone
+///     has no hidden layer;
 ///   * `ln` / `no-ln`: LayerNorm on or off (`mlp`, `quantized-mlp`);
 ///   * `bits=K` (2..=8) or `ternary` (`quantized-mlp`);
 ///   * `bias` (`linear`);
@@ -203,7 +204,13 @@ impl FromStr for PolicySpec {
         let Some(opts) = opts else {
             return Ok(spec);
         };
+        // Sizes given replace the default hidden layers; `mlp:` alone means none.
         let mut hidden: Vec<usize> = Vec::new();
+        let sizes_given = opts.trim().is_empty()
+            || opts
+                .split(',')
+                .map(str::trim)
+                .any(|o| !o.is_empty() && o.chars().all(|c| c.is_ascii_digit()));
         for opt in opts.split(',').map(str::trim).filter(|o| !o.is_empty()) {
             let (key, val) = match opt.split_once('=') {
                 Some((k, v)) => (k.trim(), Some(v.trim())),
@@ -231,8 +238,8 @@ impl FromStr for PolicySpec {
             }
         }
         match &mut spec {
-            PolicySpec::Mlp(c) => c.hidden = hidden,
-            PolicySpec::QuantizedMlp(c) => c.hidden = hidden,
+            PolicySpec::Mlp(c) if sizes_given => c.hidden = hidden,
+            PolicySpec::QuantizedMlp(c) if sizes_given => c.hidden = hidden,
             _ => {}
         }
         Ok(spec)
@@ -284,6 +291,24 @@ mod tests {
             })
         ));
         assert_eq!(p("mlp").unwrap(), PolicySpec::Mlp(MlpConfig::default()));
+        // Options without sizes keep the default hidden layers; `mlp:` alone has none.
+        let default_hidden = MlpConfig::default().hidden;
+        assert!(!default_hidden.is_empty());
+        let PolicySpec::Mlp(m) = p("mlp:no-ln").unwrap() else {
+            panic!("wrong kind")
+        };
+        assert_eq!((m.hidden, m.layer_norm), (default_hidden.clone(), false));
+        let PolicySpec::QuantizedMlp(q) = p("quantized-mlp:bits=3").unwrap() else {
+            panic!("wrong kind")
+        };
+        assert_eq!(
+            (q.hidden, q.bits),
+            (QuantizedMlpConfig::default().hidden, 3)
+        );
+        let PolicySpec::Mlp(m) = p("mlp:").unwrap() else {
+            panic!("wrong kind")
+        };
+        assert!(m.hidden.is_empty());
         for bad in [
             "nope",
             "linear:bits=3",

@@ -1,6 +1,6 @@
 //! [`Toeplitz`]: a Toeplitz matrix policy, one parameter per diagonal.
 
-use crate::error::Result;
+use crate::error::{PolicyError, Result};
 use crate::util::{check_act, check_dim, copy_params_in, copy_params_out};
 use serde::{Deserialize, Serialize};
 use zoac_core::{Parameterized, Policy};
@@ -32,16 +32,24 @@ impl Toeplitz {
     pub fn new(obs_dim: usize, act_dim: usize, _config: &ToeplitzConfig) -> Result<Self> {
         check_dim("obs_dim", obs_dim)?;
         check_dim("act_dim", act_dim)?;
+        let d = Self::count(obs_dim, act_dim);
+        if d > crate::MAX_PARAMS {
+            return Err(PolicyError::invalid(
+                "obs_dim",
+                format!("{obs_dim} + {act_dim}"),
+                "too many parameters (max 2^30)",
+            ));
+        }
         Ok(Toeplitz {
             obs_dim,
             act_dim,
-            theta: vec![0.0; Self::count(obs_dim, act_dim)],
+            theta: vec![0.0; d],
         })
     }
 
-    /// Number of parameters for these sizes: `act + obs − 1` (0 when either is 0).
+    /// Number of parameters for these sizes: `act + obs − 1` (saturating; 0 when both are 0).
     pub fn count(obs_dim: usize, act_dim: usize) -> usize {
-        (obs_dim + act_dim).saturating_sub(1)
+        obs_dim.saturating_add(act_dim).saturating_sub(1)
     }
 
     /// The entry `T[i][j]` of the matrix (`None` out of range).
@@ -91,6 +99,13 @@ impl Policy for Toeplitz {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sizes_that_overflow_are_refused() {
+        assert_eq!(Toeplitz::count(usize::MAX, 2), usize::MAX - 1);
+        assert!(Toeplitz::new(usize::MAX, 2, &ToeplitzConfig {}).is_err());
+        assert!(Toeplitz::new(1 << 31, 1, &ToeplitzConfig {}).is_err());
+    }
 
     #[test]
     fn act_matches_explicit_matrix() {

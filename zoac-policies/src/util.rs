@@ -76,7 +76,7 @@ pub(crate) fn check_bounds(bounds: &BoxSpace, act_dim: usize, finite: bool) -> R
                 "low must not exceed high",
             ));
         }
-        if finite && !(lo.is_finite() && hi.is_finite()) {
+        if finite && !(lo.is_finite() && hi.is_finite() && (hi - lo).is_finite()) {
             return Err(PolicyError::invalid(
                 "action bounds",
                 format!("[{lo}, {hi}]"),
