@@ -27,7 +27,7 @@ pub enum Error {
         got: usize,
     },
     /// A NaN or infinite number came out of a task, a policy or the critic.
-    #[error("non-finite {what} at index {index}: {value}")]
+    #[error("non-finite {what} at index {index}: {value:e}")]
     NonFinite {
         /// Where it was seen (e.g. `observation`, `reward`, `parameters`, `critic value`).
         what: &'static str,

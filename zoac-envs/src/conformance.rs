@@ -10,6 +10,11 @@
 //!   (`mj_setState(…, mjSTATE_INTEGRATION)` and the lagged velocity position); robust to
 //!   ulp-level differences between libmujoco builds.
 //!
+//! Where the reference holds Gymnasium's numeric `info` (every step, and the reset), each value
+//! is compared with ours ([`MujocoEnv::info`](crate::mujoco::MujocoEnv::info), arrays flattened
+//! as `name[i]`) by the reward's measure, its bits are compared too, and the two key sets must
+//! be equal.
+//!
 //! ```no_run
 //! use zoac_envs::conformance::{Mode, replay_file};
 //! let report = replay_file("zoac-envs/tests/fixtures/Hopper-v5.json".as_ref(), Mode::Trajectory)?;
@@ -77,6 +82,47 @@ fn floats(v: &[F]) -> Vec<f64> {
     v.iter().map(|x| x.0).collect()
 }
 
+/// The numeric entries of a recorded Gymnasium `info` dict (their order is not significant): a
+/// number (or `"NaN"`, `"Infinity"`, `"-Infinity"`) under its key, an array of numbers
+/// flattened as `key[0]`, `key[1]`, …; booleans and other values are left out.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Info(pub Vec<(String, f64)>);
+
+impl Info {
+    /// The value recorded under `key` (a flattened name for array entries).
+    pub fn get(&self, key: &str) -> Option<f64> {
+        self.0.iter().find(|(k, _)| k == key).map(|(_, v)| *v)
+    }
+}
+
+impl<'de> Deserialize<'de> for Info {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            One(F),
+            Many(Vec<F>),
+            Other(serde::de::IgnoredAny),
+        }
+        let map = std::collections::BTreeMap::<String, Raw>::deserialize(d)?;
+        let mut out = Vec::new();
+        for (k, v) in map {
+            match v {
+                Raw::One(x) => out.push((k, x.0)),
+                Raw::Many(xs) => {
+                    out.extend(
+                        xs.iter()
+                            .enumerate()
+                            .map(|(i, x)| (format!("{k}[{i}]"), x.0)),
+                    );
+                }
+                Raw::Other(_) => {}
+            }
+        }
+        Ok(Info(out))
+    }
+}
+
 /// The `meta` block of a reference file (fields the replay uses).
 #[derive(Clone, Debug, Deserialize)]
 pub struct Meta {
@@ -117,6 +163,10 @@ pub struct State {
     /// Classic tasks: the state (`env.unwrapped.state`).
     #[serde(default)]
     pub state: Vec<F>,
+    /// Gymnasium's numeric `info` (the reset info in `init`, the step info in a step); `None`
+    /// when the file has none, and then it is not compared.
+    #[serde(default)]
+    pub info: Option<Info>,
 }
 
 /// One recorded step.
@@ -174,6 +224,17 @@ pub struct FlagMismatch {
     pub reference: bool,
 }
 
+/// An info key that only one side has.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct InfoKeyMismatch {
+    /// `"reset"` or `"step"`.
+    pub info: &'static str,
+    /// The key (array entries as `name[i]`).
+    pub key: String,
+    /// True when only our info has it, false when only the reference's has it.
+    pub ours_only: bool,
+}
+
 /// What a replay found.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Report {
@@ -198,16 +259,33 @@ pub struct Report {
     pub state_max_abs: f64,
     /// Steps on which `terminated` or `truncated` differ.
     pub flag_mismatches: Vec<FlagMismatch>,
+    /// max |Δ| / max(1, |value|) over the reset info's values (the reward's measure).
+    pub reset_info_max_rel: f64,
+    /// max |Δ| / max(1, |value|) over every step's info values.
+    pub info_max_rel: f64,
+    /// Step of `info_max_rel`.
+    pub info_worst_step: usize,
+    /// Key of `info_max_rel` (empty while it is 0).
+    pub info_worst_key: String,
+    /// Info values compared (reset and steps).
+    pub info_values: usize,
+    /// Compared info values whose bits differ from the reference's (`-0.0` ≠ `0.0`).
+    pub info_bit_mismatches: usize,
+    /// Keys only one side's info has (each reported once per `reset` / `step`).
+    pub info_key_mismatches: Vec<InfoKeyMismatch>,
 }
 
 impl Report {
-    /// True when the reset and step observations are within `obs_tol`, rewards within
-    /// `reward_rel_tol` relative, and every flag matches.
+    /// True when the reset and step observations are within `obs_tol`, rewards and info values
+    /// within `reward_rel_tol` relative, every flag matches and the info key sets are equal.
     pub fn passes(&self, obs_tol: f64, reward_rel_tol: f64) -> bool {
         self.reset_obs_max_abs <= obs_tol
             && self.obs_max_abs <= obs_tol
             && self.reward_max_rel <= reward_rel_tol
             && self.flag_mismatches.is_empty()
+            && self.reset_info_max_rel <= reward_rel_tol
+            && self.info_max_rel <= reward_rel_tol
+            && self.info_key_mismatches.is_empty()
     }
 }
 
@@ -215,7 +293,7 @@ impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} ({}, {} steps): reset obs max|Δ| {:.3e}, obs max|Δ| {:.3e} (step {}), reward max rel|Δ| {:.3e} (step {}), state max|Δ| {:.3e}, flag mismatches {}",
+            "{} ({}, {} steps): reset obs max|Δ| {:.3e}, obs max|Δ| {:.3e} (step {}), reward max rel|Δ| {:.3e} (step {}), state max|Δ| {:.3e}, flag mismatches {}, reset info max rel|Δ| {:.3e}, info max rel|Δ| {:.3e} (step {}{}{}), info values {} ({} not bit-identical), info key mismatches {}",
             self.env_id,
             self.mode,
             self.steps,
@@ -225,7 +303,19 @@ impl fmt::Display for Report {
             self.reward_max_rel,
             self.reward_worst_step,
             self.state_max_abs,
-            self.flag_mismatches.len()
+            self.flag_mismatches.len(),
+            self.reset_info_max_rel,
+            self.info_max_rel,
+            self.info_worst_step,
+            if self.info_worst_key.is_empty() {
+                ""
+            } else {
+                ", "
+            },
+            self.info_worst_key,
+            self.info_values,
+            self.info_bit_mismatches,
+            self.info_key_mismatches.len()
         )
     }
 }
@@ -316,6 +406,14 @@ trait Replayable: Env {
     ) -> Result<(), EnvError>;
     /// max |Δ| of the internal state after a step.
     fn state_diff(&self, rec: &State) -> f64;
+    /// The keys and values of the last step's info.
+    fn step_info(&self) -> (&[&'static str], &[f64]) {
+        (&[], &[])
+    }
+    /// The keys and values of the last reset's info.
+    fn start_info(&self) -> (&[&'static str], &[f64]) {
+        (&[], &[])
+    }
 }
 
 fn prev(r: &Reference, k: usize) -> Result<&State, EnvError> {
@@ -347,6 +445,12 @@ impl<T: Task> Replayable for crate::mujoco::MujocoEnv<T> {
     }
     fn state_diff(&self, rec: &State) -> f64 {
         max_abs_diff(self.data().qpos(), &rec.qpos).max(max_abs_diff(self.data().qvel(), &rec.qvel))
+    }
+    fn step_info(&self) -> (&[&'static str], &[f64]) {
+        (self.info_names(), self.info())
+    }
+    fn start_info(&self) -> (&[&'static str], &[f64]) {
+        (self.reset_info_names(), self.reset_info())
     }
 }
 
@@ -458,7 +562,19 @@ fn compare<E: Replayable>(
         reward_worst_step: 0,
         state_max_abs: 0.0,
         flag_mismatches: Vec::new(),
+        reset_info_max_rel: 0.0,
+        info_max_rel: 0.0,
+        info_worst_step: 0,
+        info_worst_key: String::new(),
+        info_values: 0,
+        info_bit_mismatches: 0,
+        info_key_mismatches: Vec::new(),
     };
+    if let Some(want) = &r.init.info {
+        let (names, values) = env.start_info();
+        let worst = compare_info(&mut report, "reset", names, values, want);
+        report.reset_info_max_rel = worst.0;
+    }
     let mut action = vec![0.0; env.act_dim()];
     for k in 0..n {
         let (Some(a), Some(rec)) = (r.actions.get(k), r.steps.get(k)) else {
@@ -490,6 +606,15 @@ fn compare<E: Replayable>(
             report.reward_worst_step = k;
         }
         report.state_max_abs = report.state_max_abs.max(env.state_diff(&rec.state));
+        if let Some(want) = &rec.state.info {
+            let (names, values) = env.step_info();
+            let (rel, key) = compare_info(&mut report, "step", names, values, want);
+            if rel > report.info_max_rel {
+                report.info_max_rel = rel;
+                report.info_worst_step = k;
+                report.info_worst_key = key.to_string();
+            }
+        }
         for (flag, ours, theirs) in [
             ("terminated", step.terminated, rec.terminated),
             ("truncated", step.truncated, rec.truncated),
@@ -505,4 +630,60 @@ fn compare<E: Replayable>(
         }
     }
     Ok(report)
+}
+
+/// `|ours − want| / max(1, |want|)`, the reward's measure; 0 for equal bits, infinite for a NaN.
+fn rel_diff(ours: f64, want: f64) -> f64 {
+    if ours.to_bits() == want.to_bits() {
+        return 0.0;
+    }
+    let rel = (ours - want).abs() / want.abs().max(1.0);
+    if rel.is_nan() { f64::INFINITY } else { rel }
+}
+
+/// Compares our info (`names[i]` = `values[i]`) with a recorded one: counts the values and
+/// those whose bits differ, notes keys only one side has (once per `which`), and returns the
+/// largest relative difference and its key.
+fn compare_info<'a>(
+    report: &mut Report,
+    which: &'static str,
+    names: &[&'static str],
+    values: &[f64],
+    want: &'a Info,
+) -> (f64, &'a str) {
+    let mut worst = (0.0, "");
+    let mut only = Vec::new();
+    for (key, w) in &want.0 {
+        let ours = names
+            .iter()
+            .position(|n| n == key)
+            .and_then(|i| values.get(i));
+        let Some(&ours) = ours else {
+            only.push((key.as_str(), false));
+            continue;
+        };
+        let rel = rel_diff(ours, *w);
+        if rel > worst.0 {
+            worst = (rel, key.as_str());
+        }
+        report.info_values += 1;
+        report.info_bit_mismatches += usize::from(ours.to_bits() != w.to_bits());
+    }
+    only.extend(
+        names
+            .iter()
+            .filter(|n| want.get(n).is_none())
+            .map(|n| (*n, true)),
+    );
+    for (key, ours_only) in only {
+        let m = InfoKeyMismatch {
+            info: which,
+            key: key.to_string(),
+            ours_only,
+        };
+        if !report.info_key_mismatches.contains(&m) {
+            report.info_key_mismatches.push(m);
+        }
+    }
+    worst
 }

@@ -30,7 +30,7 @@ pub enum EnvError {
         got: usize,
     },
     /// A NaN or infinite number was passed in or came out of the task.
-    #[error("non-finite {what} at index {index}: {value}")]
+    #[error("non-finite {what} at index {index}: {value:e}")]
     NonFinite {
         /// Where it was seen (e.g. `action`, `reward`, `state`).
         what: &'static str,
@@ -92,14 +92,17 @@ pub enum EnvError {
         /// What does not fit.
         reason: String,
     },
-    /// MuJoCo raised a warning during a step (an instability, after which MuJoCo resets the
-    /// simulation itself).
+    /// MuJoCo raised a warning during a step: the step's physics is not the task's (after
+    /// `BADQPOS`/`BADQVEL`/`BADQACC` MuJoCo has even reset the simulation itself). The task
+    /// refuses further steps until `reset`.
     #[error(
-        "MuJoCo warning {warning} during step {step} (count {count}, info {info}): the simulation became unstable and MuJoCo reset it; call reset()"
+        "MuJoCo warning {warning} during step {step} (count {count}, info {info}): {meaning}; call reset()"
     )]
     MujocoWarning {
         /// The warning's name (`mjWARN_BADQACC`, …).
         warning: &'static str,
+        /// What it means for the step.
+        meaning: &'static str,
         /// The env step (since reset, 1-based) during which it happened.
         step: usize,
         /// MuJoCo's counter for that warning.

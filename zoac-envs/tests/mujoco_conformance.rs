@@ -1,5 +1,7 @@
 //! Replays every committed reference (Gymnasium 1.4.0 + MuJoCo 3.17.0) in both modes:
-//! observations within 1e-12 over all 200 steps, rewards within 1e-6 relative, flags identical.
+//! observations within 1e-12 over all 200 steps, rewards within 1e-6 relative, flags identical;
+//! every numeric info value of the reset and of every step within 1e-6 relative and bit for bit,
+//! with our info keys equal to the recorded ones.
 #![cfg(feature = "mujoco")]
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -10,11 +12,30 @@ fn fixture(id: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/fixtures/{id}.json"))
 }
 
+/// Numeric info values in the fixture (reset and steps); every MuJoCo step records its info.
+fn recorded_info_values(id: &str) -> usize {
+    let r = Reference::load(&fixture(id)).unwrap();
+    let steps: usize = r
+        .steps
+        .iter()
+        .map(|s| s.state.info.as_ref().expect("step info").0.len())
+        .sum();
+    steps + r.init.info.as_ref().map_or(0, |i| i.0.len())
+}
+
 fn check(id: &str) {
     for mode in [Mode::Trajectory, Mode::OneStep] {
         let r = replay_file(&fixture(id), mode).unwrap();
         assert_eq!(r.steps, 200, "{r}");
-        assert!(r.passes(1e-12, 1e-6), "{r}\n{:?}", r.flag_mismatches);
+        assert!(
+            r.passes(1e-12, 1e-6),
+            "{r}\n{:?}\n{:?}",
+            r.flag_mismatches,
+            r.info_key_mismatches
+        );
+        // Gymnasium's info, bit for bit, every recorded value compared.
+        assert_eq!(r.info_bit_mismatches, 0, "{r}");
+        assert_eq!(r.info_values, recorded_info_values(id), "{r}");
     }
 }
 
@@ -88,4 +109,56 @@ fn replay_detects_a_perturbed_reference() {
     assert_eq!(rep.flag_mismatches.len(), 1);
     assert_eq!(rep.flag_mismatches[0].step, 30);
     assert_eq!(rep.flag_mismatches[0].flag, "terminated");
+}
+
+/// The info check notices a changed value (by tolerance and by bits), a key we lack and a key
+/// the reference lacks, in the step and the reset info.
+#[test]
+fn replay_detects_a_perturbed_info() {
+    let clean = Reference::load(&fixture("Ant-v5")).unwrap();
+    let full = replay(&clean, Mode::Trajectory).unwrap();
+    assert!(full.info_values > 200 * 9, "{full}");
+
+    let mut r = clean.clone();
+    let info = &mut r.steps[40].state.info.as_mut().unwrap().0;
+    info.iter_mut().find(|(k, _)| k == "x_velocity").unwrap().1 += 1e-3;
+    let rep = replay(&r, Mode::Trajectory).unwrap();
+    assert!(!rep.passes(1e-12, 1e-6), "{rep}");
+    assert_eq!(
+        (rep.info_worst_step, rep.info_worst_key.as_str()),
+        (40, "x_velocity")
+    );
+    assert_eq!(rep.info_bit_mismatches, 1);
+    assert!(rep.info_key_mismatches.is_empty());
+
+    // One ulp passes the tolerance but not the bit check.
+    let mut r = clean.clone();
+    let v = &mut r.init.info.as_mut().unwrap().0[0].1;
+    *v = f64::from_bits(v.to_bits() + 1);
+    let rep = replay(&r, Mode::OneStep).unwrap();
+    assert!(rep.passes(1e-12, 1e-6), "{rep}");
+    assert!(rep.reset_info_max_rel > 0.0);
+    assert_eq!(rep.info_bit_mismatches, 1);
+
+    let mut r = clean;
+    r.steps[50]
+        .state
+        .info
+        .as_mut()
+        .unwrap()
+        .0
+        .retain(|(k, _)| k != "reward_ctrl");
+    r.init.info.as_mut().unwrap().0.push(("bogus".into(), 1.0));
+    let rep = replay(&r, Mode::Trajectory).unwrap();
+    assert!(!rep.passes(1e-12, 1e-6), "{rep}");
+    let m: Vec<_> = rep
+        .info_key_mismatches
+        .iter()
+        .map(|m| (m.info, m.key.as_str(), m.ours_only))
+        .collect();
+    assert_eq!(
+        m,
+        [("reset", "bogus", false), ("step", "reward_ctrl", true)]
+    );
+    assert_eq!(rep.info_values, full.info_values - 1);
 }

@@ -180,7 +180,11 @@ fn mujoco_instability_is_reported() {
         }
         other => panic!("expected a MuJoCo warning, got {other}"),
     }
-    // After a reset the task works again.
+    assert!(e.to_string().contains("unstable"), "{e}");
+    // No further steps on the state MuJoCo reset behind our back...
+    let e = env.step(&[0.0; 3], &mut o).unwrap_err();
+    assert!(matches!(env_err(&e), EnvError::NotReset), "{e}");
+    // ...after a reset the task works again.
     env.reset(Some(1), &mut o).unwrap();
     env.step(&[0.0; 3], &mut o).unwrap();
 }

@@ -1,5 +1,5 @@
 //! `Env::step` of every MuJoCo task allocates nothing on the Rust heap (MuJoCo's own arena is
-//! allocated once with the `MjData`). The counter is per thread: only the stepping thread's
+//! allocated once with the `MjData`), nor does reading the step and reset info. The counter is per thread: only the stepping thread's
 //! allocations count, not the test harness's own (its main thread may print or allocate while
 //! the test runs; that made a fresh-clone run fail once with 4 allocations).
 #![cfg(feature = "mujoco")]
@@ -7,6 +7,11 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use zoac_core::Env;
+use zoac_envs::mujoco::{
+    Ant, HalfCheetah, Hopper, Humanoid, InvertedDoublePendulum, InvertedPendulum, MujocoFactory,
+    Reacher, Swimmer, Task, Walker2d,
+};
 
 struct Counting;
 
@@ -43,6 +48,55 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static A: Counting = Counting;
+
+/// Steps one task 50 times reading its info after each step; returns the allocations counted.
+fn step_and_read_info<T: Task>() -> usize {
+    let f = MujocoFactory::<T>::new(T::Config::default()).unwrap();
+    let mut env = f.make_env().unwrap();
+    let mut obs = vec![0.0; env.obs_dim()];
+    let act = vec![0.1; env.act_dim()];
+    env.reset(Some(0), &mut obs).unwrap();
+    env.step(&act, &mut obs).unwrap();
+    let first = *T::INFO_KEYS.first().unwrap();
+    let reset_key = T::RESET_INFO_KEYS.first().copied().unwrap_or("none");
+    COUNT.with(|c| c.set(0));
+    ON.with(|c| c.set(true));
+    let mut sum = 0.0;
+    for _ in 0..50 {
+        std::hint::black_box(env.step(&act, &mut obs).unwrap());
+        sum += env.info().iter().sum::<f64>() + env.reset_info().iter().sum::<f64>();
+        sum += env.info_value(first).unwrap() + env.reset_info_value(reset_key).unwrap_or(0.0);
+    }
+    ON.with(|c| c.set(false));
+    assert!(sum.is_finite(), "{}: info {:?}", T::ID, env.info());
+    assert_eq!(env.info().len(), env.info_names().len());
+    assert_eq!(env.reset_info().len(), env.reset_info_names().len());
+    COUNT.with(Cell::get)
+}
+
+#[test]
+fn step_with_info_does_not_allocate() {
+    let counts = [
+        (
+            InvertedPendulum::ID,
+            step_and_read_info::<InvertedPendulum>(),
+        ),
+        (
+            InvertedDoublePendulum::ID,
+            step_and_read_info::<InvertedDoublePendulum>(),
+        ),
+        (Hopper::ID, step_and_read_info::<Hopper>()),
+        (Walker2d::ID, step_and_read_info::<Walker2d>()),
+        (HalfCheetah::ID, step_and_read_info::<HalfCheetah>()),
+        (Ant::ID, step_and_read_info::<Ant>()),
+        (Swimmer::ID, step_and_read_info::<Swimmer>()),
+        (Reacher::ID, step_and_read_info::<Reacher>()),
+        (Humanoid::ID, step_and_read_info::<Humanoid>()),
+    ];
+    for (id, n) in counts {
+        assert_eq!(n, 0, "{id}: step or info read allocated");
+    }
+}
 
 #[test]
 fn step_does_not_allocate() {

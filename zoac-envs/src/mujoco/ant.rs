@@ -1,7 +1,10 @@
 //! Ant-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, check_range, check_scale, need, size};
+use super::env::{
+    Task, check_common, check_finite_field, check_range, check_scale, need, size, write_info,
+    xy_distance,
+};
 use crate::error::EnvError;
 use crate::numpy::{ctrl_cost, sum_f64};
 use mujoco_rs::wrappers::MjModel;
@@ -99,6 +102,13 @@ impl Default for AntConfig {
 /// `contact_cost = contact_cost_weight · Σ clip(cfrc_ext)²` (the sum includes the world body);
 /// `x_vel` comes from the lagged `xpos[main_body]` before and after the step.
 ///
+/// ## Info
+/// Step: `x_position`, `y_position` (`qpos[0]`, `qpos[1]`, not the torso `xpos`),
+/// `distance_from_origin` (their norm), `x_velocity`, `y_velocity` (from the lagged
+/// `xpos[main_body]`), `reward_forward`, `reward_ctrl`, `reward_contact` (the negated costs),
+/// `reward_survive`. Reset: `x_position`, `y_position`, `distance_from_origin`. See
+/// [`MujocoEnv::info`](super::MujocoEnv::info).
+///
 /// ## Starting State
 /// `qpos0 + U(−s, s)` on all 15 entries (the quaternion is left unnormalised, as in
 /// Gymnasium), velocities `s · N(0, 1)`, `s = reset_noise_scale`. The reset obs has zero
@@ -135,6 +145,19 @@ impl Ant {
 impl Task for Ant {
     type Config = AntConfig;
     const ID: &'static str = "Ant-v5";
+    const INFO_KEYS: &'static [&'static str] = &[
+        "x_position",
+        "y_position",
+        "distance_from_origin",
+        "x_velocity",
+        "y_velocity",
+        "reward_forward",
+        "reward_ctrl",
+        "reward_contact",
+        "reward_survive",
+    ];
+    const RESET_INFO_KEYS: &'static [&'static str] =
+        &["x_position", "y_position", "distance_from_origin"];
 
     config_accessors!(AntConfig, reset_noise = Normal);
     fn validate(c: &AntConfig) -> Result<(), EnvError> {
@@ -212,10 +235,18 @@ impl Task for Ant {
             *o = v;
         }
     }
-    fn outcome(&self, d: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool) {
+    fn outcome(
+        &self,
+        d: &Data,
+        action: &[f64],
+        before: [f64; 2],
+        dt: f64,
+        info: &mut [f64],
+    ) -> (f64, bool) {
         let c = &self.config;
         let after = self.vel_pos(d);
         let x_vel = (after[0] - before[0]) / dt;
+        let y_vel = (after[1] - before[1]) / dt;
         let q = d.qpos();
         let z = q.get(2).copied().unwrap_or(f64::NAN);
         let finite = q.iter().chain(d.qvel()).all(|v| v.is_finite());
@@ -228,10 +259,19 @@ impl Task for Ant {
             });
         let forward = x_vel * c.forward_reward_weight;
         let survive = f64::from(u8::from(healthy)) * c.healthy_reward;
-        let costs = ctrl_cost(c.ctrl_cost_weight, action) + contact;
+        let ctrl = ctrl_cost(c.ctrl_cost_weight, action);
+        let costs = ctrl + contact;
+        let [x, y, dist] = xy_distance(d);
+        write_info(
+            info,
+            &[x, y, dist, x_vel, y_vel, forward, -ctrl, -contact, survive],
+        );
         (
             (forward + survive) - costs,
             !healthy && c.terminate_when_unhealthy,
         )
+    }
+    fn reset_info(&self, d: &Data, info: &mut [f64]) {
+        write_info(info, &xy_distance(d));
     }
 }

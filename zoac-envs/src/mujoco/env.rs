@@ -18,14 +18,32 @@ use zoac_core::{BoxSpace, Env, EnvFactory, EnvSnapshot, Step};
 pub(crate) const STATE_INTEGRATION: u32 = 16383;
 
 /// MuJoCo's warning names, by index of `mjData.warning`.
-const WARNINGS: [&str; 7] = [
-    "mjWARN_INERTIA",
-    "mjWARN_CONTACTFULL",
-    "mjWARN_CNSTRFULL",
-    "mjWARN_BADQPOS",
-    "mjWARN_BADQVEL",
-    "mjWARN_BADQACC",
-    "mjWARN_BADCTRL",
+const WARNINGS: [(&str, &str); 7] = [
+    ("mjWARN_INERTIA", "a body's inertia is invalid"),
+    (
+        "mjWARN_CONTACTFULL",
+        "MuJoCo ran out of room for contacts and dropped some",
+    ),
+    (
+        "mjWARN_CNSTRFULL",
+        "MuJoCo ran out of room for constraints and dropped some",
+    ),
+    (
+        "mjWARN_BADQPOS",
+        "the simulation became unstable and MuJoCo reset it",
+    ),
+    (
+        "mjWARN_BADQVEL",
+        "the simulation became unstable and MuJoCo reset it",
+    ),
+    (
+        "mjWARN_BADQACC",
+        "the simulation became unstable and MuJoCo reset it",
+    ),
+    (
+        "mjWARN_BADCTRL",
+        "a control was not finite and MuJoCo zeroed the controls",
+    ),
 ];
 
 // ANCHOR: task_trait
@@ -36,6 +54,12 @@ pub trait Task: Clone + Debug + Send + Sync + Sized + 'static {
     type Config: Clone + Debug + PartialEq + Serialize + DeserializeOwned + Default + Send + Sync;
     /// The Gymnasium id, e.g. `"Hopper-v5"`.
     const ID: &'static str;
+    /// The keys of the step info, in Gymnasium's order (`"x_position"`, …, `"reward_ctrl"`);
+    /// [`Task::outcome`] writes one value per key. Array entries are flattened as `name[i]`.
+    const INFO_KEYS: &'static [&'static str];
+    /// The keys of the reset info, in Gymnasium's order (none by default); written by
+    /// [`Task::reset_info`].
+    const RESET_INFO_KEYS: &'static [&'static str] = &[];
 
     /// `xml_file` from the config (a name in the assets folder, or a path).
     fn xml_file(config: &Self::Config) -> &str;
@@ -73,10 +97,29 @@ pub trait Task: Clone + Debug + Send + Sync + Sized + 'static {
     /// Writes the observation read from `data` (`obs` has [`Task::obs_dim`] entries).
     fn observe(&self, data: &Data, obs: &mut [f64]);
     /// The reward and `terminated` of a step, given the action, the pre-step velocity position
-    /// and `dt`.
-    fn outcome(&self, data: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool);
+    /// and `dt`; writes the step's info into `info` ([`Task::INFO_KEYS`] entries, in that
+    /// order) from the same terms the reward is made of.
+    fn outcome(
+        &self,
+        data: &Data,
+        action: &[f64],
+        before: [f64; 2],
+        dt: f64,
+        info: &mut [f64],
+    ) -> (f64, bool);
+    /// Writes the reset info read from `data` after a reset ([`Task::RESET_INFO_KEYS`]
+    /// entries). The default writes nothing (for tasks without reset info).
+    fn reset_info(&self, data: &Data, info: &mut [f64]) {
+        let _ = (data, info);
+    }
 }
 // ANCHOR_END: task_trait
+
+/// The value of `name` in `values` (`names[i]` names `values[i]`).
+fn lookup(names: &[&str], values: &[f64], name: &str) -> Option<f64> {
+    let i = names.iter().position(|n| *n == name)?;
+    values.get(i).copied()
+}
 
 /// Reads a size of the model as `usize`.
 pub(crate) fn size(n: i64) -> usize {
@@ -136,6 +179,35 @@ pub(crate) fn observe_qpos_qvel(d: &Data, skip: usize, vel_clip: Option<f64>, ob
         .map(|&v| vel_clip.map_or(v, |c| v.clamp(-c, c)));
     for (o, v) in obs.iter_mut().zip(pos.chain(vel)) {
         *o = v;
+    }
+}
+
+/// Gymnasium's `x_position` (`qpos[0]`) and `z_distance_from_origin` (`qpos[1] − z0`, `z0` the
+/// model's `qpos0[1]`), the position info of Hopper and Walker2d.
+#[inline]
+pub(crate) fn x_and_z_distance(d: &Data, z0: f64) -> [f64; 2] {
+    let q = d.qpos();
+    let x = q.first().copied().unwrap_or(f64::NAN);
+    let z = q.get(1).copied().unwrap_or(f64::NAN);
+    [x, z - z0]
+}
+
+/// Gymnasium's `x_position`, `y_position` (`qpos[0]`, `qpos[1]`) and `distance_from_origin`
+/// (`np.linalg.norm(qpos[0:2])`, OpenBLAS's FMA order), the position info of the 3D and
+/// swimming tasks.
+#[inline]
+pub(crate) fn xy_distance(d: &Data) -> [f64; 3] {
+    let q = d.qpos();
+    let x = q.first().copied().unwrap_or(f64::NAN);
+    let y = q.get(1).copied().unwrap_or(f64::NAN);
+    [x, y, crate::numpy::norm(&[x, y])]
+}
+
+/// Copies `values` to the front of `info` (a task's info slice holds exactly its keys' count).
+#[inline]
+pub(crate) fn write_info(info: &mut [f64], values: &[f64]) {
+    for (d, s) in info.iter_mut().zip(values) {
+        *d = *s;
     }
 }
 
@@ -287,6 +359,10 @@ impl<T: Task> EnvFactory for BoxedFactory<T> {
 ///   itself) is returned as [`EnvError::MujocoWarning`]; call `reset` after it.
 /// * Stepping past `terminated` continues the physics, as in Gymnasium; `truncated` stays true
 ///   once the step count reaches the time limit.
+/// * Gymnasium's numeric `info` is kept, bit for bit: [`MujocoEnv::info`] holds the last step's
+///   values (keys [`MujocoEnv::info_names`], the task's [`Task::INFO_KEYS`]) and
+///   [`MujocoEnv::reset_info`] the last reset's ([`Task::RESET_INFO_KEYS`]). Both buffers are
+///   allocated once; a step writes its info while computing the reward.
 #[derive(Debug)]
 pub struct MujocoEnv<T: Task> {
     task: T,
@@ -306,6 +382,8 @@ pub struct MujocoEnv<T: Task> {
     warnings: [i32; 7],
     action_space: BoxSpace,
     state_size: usize,
+    info: Box<[f64]>,
+    reset_info: Box<[f64]>,
 }
 
 impl<T: Task> MujocoEnv<T> {
@@ -348,6 +426,8 @@ impl<T: Task> MujocoEnv<T> {
             warnings: [0; 7],
             action_space,
             state_size,
+            info: vec![f64::NAN; T::INFO_KEYS.len()].into(),
+            reset_info: vec![f64::NAN; T::RESET_INFO_KEYS.len()].into(),
         })
     }
 
@@ -369,6 +449,44 @@ impl<T: Task> MujocoEnv<T> {
     /// Steps taken since the last reset.
     pub fn elapsed_steps(&self) -> usize {
         self.steps
+    }
+
+    /// The keys of the step info, in Gymnasium's order ([`Task::INFO_KEYS`]; Humanoid's
+    /// tendon arrays flattened as `tendon_length[0]`, …).
+    pub fn info_names(&self) -> &'static [&'static str] {
+        T::INFO_KEYS
+    }
+
+    /// The last step's info, one value per [`MujocoEnv::info_names`] entry, exactly Gymnasium's
+    /// numbers (e.g. Hopper: `x_position`, `z_distance_from_origin`, `x_velocity`,
+    /// `reward_forward`, `reward_ctrl`, `reward_survive`). NaN before the first step after a
+    /// reset, after a step that failed with a MuJoCo warning, and after
+    /// [`MujocoEnv::set_integration_state`] / `restore`.
+    pub fn info(&self) -> &[f64] {
+        &self.info
+    }
+
+    /// The last step's value of one info key (`None` for a key the task does not have).
+    pub fn info_value(&self, name: &str) -> Option<f64> {
+        lookup(T::INFO_KEYS, &self.info, name)
+    }
+
+    /// The keys of the reset info, in Gymnasium's order ([`Task::RESET_INFO_KEYS`]; empty for
+    /// InvertedPendulum, InvertedDoublePendulum and Reacher).
+    pub fn reset_info_names(&self) -> &'static [&'static str] {
+        T::RESET_INFO_KEYS
+    }
+
+    /// The last reset's info, one value per [`MujocoEnv::reset_info_names`] entry (e.g.
+    /// Hopper: `x_position`, `z_distance_from_origin`). NaN before the first reset and after
+    /// [`MujocoEnv::set_integration_state`] / `restore`, which do not start an episode.
+    pub fn reset_info(&self) -> &[f64] {
+        &self.reset_info
+    }
+
+    /// The last reset's value of one reset-info key (`None` for a key the task does not have).
+    pub fn reset_info_value(&self, name: &str) -> Option<f64> {
+        lookup(T::RESET_INFO_KEYS, &self.reset_info, name)
     }
 
     /// Starts an episode from an exact state, as Gymnasium's `set_state` after a reset:
@@ -424,6 +542,8 @@ impl<T: Task> MujocoEnv<T> {
             *d = *s;
         }
         self.was_reset = true;
+        self.info.fill(f64::NAN);
+        self.reset_info.fill(f64::NAN);
         self.sync_warnings();
         Ok(())
     }
@@ -432,6 +552,8 @@ impl<T: Task> MujocoEnv<T> {
         self.steps = 0;
         self.was_reset = true;
         self.vel_pos = self.task.vel_pos(&self.data);
+        self.info.fill(f64::NAN);
+        self.task.reset_info(&self.data, &mut self.reset_info);
         self.sync_warnings();
     }
 
@@ -452,8 +574,13 @@ impl<T: Task> MujocoEnv<T> {
         {
             if s.number != *w {
                 if found.is_none() {
+                    let (warning, meaning) = WARNINGS
+                        .get(i)
+                        .copied()
+                        .unwrap_or(("mjWARN_?", "an unknown MuJoCo warning"));
                     found = Some(EnvError::MujocoWarning {
-                        warning: WARNINGS.get(i).copied().unwrap_or("mjWARN_?"),
+                        warning,
+                        meaning,
                         step: self.steps,
                         count: s.number,
                         info: s.lastinfo,
@@ -497,10 +624,16 @@ impl<T: Task> MujocoEnv<T> {
         self.data.rne_post_constraint();
         self.steps += 1;
         if let Some(e) = self.new_warning() {
+            // MuJoCo's own reset zeroes its counters before it counts the warning, so a second
+            // one before our reset could go unseen: no steps until `reset`.
+            self.was_reset = false;
+            self.info.fill(f64::NAN);
             return Err(e);
         }
         self.task.observe(&self.data, obs);
-        let (reward, terminated) = self.task.outcome(&self.data, action, self.vel_pos, self.dt);
+        let (reward, terminated) =
+            self.task
+                .outcome(&self.data, action, self.vel_pos, self.dt, &mut self.info);
         self.vel_pos = self.task.vel_pos(&self.data);
         check_finite("observation", obs)?;
         if !reward.is_finite() {

@@ -2,7 +2,7 @@
 
 use super::Data;
 use super::env::{
-    Task, check_common, check_finite_field, check_scale, need, observe_qpos_qvel, size,
+    Task, check_common, check_finite_field, check_scale, need, observe_qpos_qvel, size, write_info,
 };
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
@@ -68,6 +68,10 @@ impl Default for HalfCheetahConfig {
 /// `forward_reward_weight · x_vel − ctrl_cost_weight · Σ action²`,
 /// `x_vel = (qpos[0]_after − qpos[0]_before) / dt`.
 ///
+/// ## Info
+/// Step: `x_position` (`qpos[0]`), `x_velocity`, `reward_forward`, `reward_ctrl` (the negated
+/// control cost). Reset: `x_position`. See [`MujocoEnv::info`](super::MujocoEnv::info).
+///
 /// ## Starting State
 /// `qpos0 + U(−s, s)`, velocities `s · N(0, 1)`, `s = reset_noise_scale`.
 ///
@@ -91,6 +95,9 @@ task_constructors!(HalfCheetah, HalfCheetahConfig);
 impl Task for HalfCheetah {
     type Config = HalfCheetahConfig;
     const ID: &'static str = "HalfCheetah-v5";
+    const INFO_KEYS: &'static [&'static str] =
+        &["x_position", "x_velocity", "reward_forward", "reward_ctrl"];
+    const RESET_INFO_KEYS: &'static [&'static str] = &["x_position"];
 
     config_accessors!(HalfCheetahConfig, reset_noise = Normal);
     fn validate(c: &HalfCheetahConfig) -> Result<(), EnvError> {
@@ -119,10 +126,23 @@ impl Task for HalfCheetah {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
         observe_qpos_qvel(d, skip, None, obs);
     }
-    fn outcome(&self, d: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool) {
+    fn outcome(
+        &self,
+        d: &Data,
+        action: &[f64],
+        before: [f64; 2],
+        dt: f64,
+        info: &mut [f64],
+    ) -> (f64, bool) {
         let c = &self.config;
-        let x_vel = (d.qpos().first().copied().unwrap_or(0.0) - before[0]) / dt;
-        let reward = c.forward_reward_weight * x_vel - ctrl_cost(c.ctrl_cost_weight, action);
-        (reward, false)
+        let x = d.qpos().first().copied().unwrap_or(0.0);
+        let x_vel = (x - before[0]) / dt;
+        let forward = c.forward_reward_weight * x_vel;
+        let ctrl = ctrl_cost(c.ctrl_cost_weight, action);
+        write_info(info, &[x, x_vel, forward, -ctrl]);
+        (forward - ctrl, false)
+    }
+    fn reset_info(&self, d: &Data, info: &mut [f64]) {
+        write_info(info, &[d.qpos().first().copied().unwrap_or(0.0)]);
     }
 }

@@ -2,7 +2,8 @@
 
 use super::Data;
 use super::env::{
-    Task, check_common, check_finite_field, check_range, check_scale, need, observe_qpos_qvel, size,
+    Task, check_common, check_finite_field, check_range, check_scale, need, observe_qpos_qvel,
+    size, write_info, x_and_z_distance,
 };
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
@@ -93,6 +94,11 @@ impl Default for HopperConfig {
 /// with `x_vel = (qpos[0]_after − qpos[0]_before) / dt`. v5 pays the healthy reward only
 /// while healthy. The control cost of a float32 action is computed in float32 as numpy does.
 ///
+/// ## Info
+/// Step: `x_position` (`qpos[0]`), `z_distance_from_origin` (`qpos[1] − qpos0[1]`),
+/// `x_velocity`, `reward_forward`, `reward_ctrl` (the negated control cost), `reward_survive`.
+/// Reset: `x_position`, `z_distance_from_origin`. See [`MujocoEnv::info`](super::MujocoEnv::info).
+///
 /// ## Starting State
 /// `qpos0 + U(−s, s)` and `U(−s, s)` velocities, `s = reset_noise_scale`.
 ///
@@ -113,6 +119,8 @@ pub struct Hopper {
     config: HopperConfig,
     nq: usize,
     nv: usize,
+    /// `qpos0[1]`, Gymnasium's `init_qpos[1]`.
+    z0: f64,
 }
 
 task_constructors!(Hopper, HopperConfig);
@@ -135,6 +143,15 @@ impl Hopper {
 impl Task for Hopper {
     type Config = HopperConfig;
     const ID: &'static str = "Hopper-v5";
+    const INFO_KEYS: &'static [&'static str] = &[
+        "x_position",
+        "z_distance_from_origin",
+        "x_velocity",
+        "reward_forward",
+        "reward_ctrl",
+        "reward_survive",
+    ];
+    const RESET_INFO_KEYS: &'static [&'static str] = &["x_position", "z_distance_from_origin"];
 
     config_accessors!(HopperConfig, reset_noise = Uniform);
     fn validate(c: &HopperConfig) -> Result<(), EnvError> {
@@ -155,6 +172,7 @@ impl Task for Hopper {
             config: c.clone(),
             nq,
             nv,
+            z0: m.qpos0().get(1).copied().unwrap_or(0.0),
         })
     }
     fn obs_dim(&self) -> usize {
@@ -168,14 +186,27 @@ impl Task for Hopper {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
         observe_qpos_qvel(d, skip, Some(10.0), obs);
     }
-    fn outcome(&self, d: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool) {
+    fn outcome(
+        &self,
+        d: &Data,
+        action: &[f64],
+        before: [f64; 2],
+        dt: f64,
+        info: &mut [f64],
+    ) -> (f64, bool) {
         let c = &self.config;
         let x_after = d.qpos().first().copied().unwrap_or(0.0);
         let x_vel = (x_after - before[0]) / dt;
         let healthy = self.healthy(d);
         let forward = c.forward_reward_weight * x_vel;
         let survive = f64::from(u8::from(healthy)) * c.healthy_reward;
-        let reward = (forward + survive) - ctrl_cost(c.ctrl_cost_weight, action);
+        let ctrl = ctrl_cost(c.ctrl_cost_weight, action);
+        let reward = (forward + survive) - ctrl;
+        let [x, z] = x_and_z_distance(d, self.z0);
+        write_info(info, &[x, z, x_vel, forward, -ctrl, survive]);
         (reward, !healthy && c.terminate_when_unhealthy)
+    }
+    fn reset_info(&self, d: &Data, info: &mut [f64]) {
+        write_info(info, &x_and_z_distance(d, self.z0));
     }
 }

@@ -1,7 +1,10 @@
 //! Humanoid-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, check_range, check_scale, need, size};
+use super::env::{
+    Task, check_common, check_finite_field, check_range, check_scale, need, size, write_info,
+    xy_distance,
+};
 use crate::error::EnvError;
 use crate::numpy::{sum_f64, sum_of_squares};
 use mujoco_rs::wrappers::MjModel;
@@ -108,6 +111,16 @@ impl Default for HumanoidConfig {
 /// `contact_cost = clip(contact_cost_weight · Σ cfrc_ext², contact_cost_range)`; `x_vel` comes
 /// from the mass centre (`Σ body_mass · xipos / Σ body_mass`, lagged) before and after the step.
 ///
+/// ## Info
+/// Step: `x_position`, `y_position` (`qpos[0]`, `qpos[1]`), the two tendons' lengths and
+/// velocities flattened as `tendon_length[0]`, `tendon_length[1]`, `tendon_velocity[0]`,
+/// `tendon_velocity[1]` (Gymnasium's arrays `ten_length`, `ten_velocity`; a model with fewer
+/// tendons reports NaN for the missing ones, one with more reports the first two),
+/// `distance_from_origin` (norm of `qpos[0..2]`), `x_velocity`, `y_velocity` (of the mass
+/// centre), `reward_survive`, `reward_forward`, `reward_ctrl`, `reward_contact` (the negated
+/// costs). Reset: `x_position`, `y_position`, the four tendon entries,
+/// `distance_from_origin`. See [`MujocoEnv::info`](super::MujocoEnv::info).
+///
 /// ## Starting State
 /// `qpos0 + U(−s, s)` (quaternion unnormalised), velocities `U(−s, s)`,
 /// `s = reset_noise_scale`.
@@ -134,9 +147,48 @@ pub struct Humanoid {
 
 task_constructors!(Humanoid, HumanoidConfig);
 
+/// Entries of [`Humanoid::position_info`].
+const POSITION_INFO: usize = 7;
+
+impl Humanoid {
+    /// The reset info, also the front of the step info: `x_position`, `y_position`, the first
+    /// two tendon lengths and velocities (NaN where the model has fewer), `distance_from_origin`.
+    fn position_info(d: &Data) -> [f64; POSITION_INFO] {
+        let [x, y, dist] = xy_distance(d);
+        let tendon = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
+        let (len, vel) = (d.ten_length(), d.ten_velocity());
+        [
+            x,
+            y,
+            tendon(len, 0),
+            tendon(len, 1),
+            tendon(vel, 0),
+            tendon(vel, 1),
+            dist,
+        ]
+    }
+}
+
 impl Task for Humanoid {
     type Config = HumanoidConfig;
     const ID: &'static str = "Humanoid-v5";
+    const INFO_KEYS: &'static [&'static str] = &[
+        "x_position",
+        "y_position",
+        "tendon_length[0]",
+        "tendon_length[1]",
+        "tendon_velocity[0]",
+        "tendon_velocity[1]",
+        "distance_from_origin",
+        "x_velocity",
+        "y_velocity",
+        "reward_survive",
+        "reward_forward",
+        "reward_ctrl",
+        "reward_contact",
+    ];
+    /// The front of the step info (both made by `position_info`).
+    const RESET_INFO_KEYS: &'static [&'static str] = Self::INFO_KEYS.split_at(POSITION_INFO).0;
 
     config_accessors!(HumanoidConfig, reset_noise = Uniform);
     fn validate(c: &HumanoidConfig) -> Result<(), EnvError> {
@@ -247,10 +299,18 @@ impl Task for Humanoid {
             *o = *v;
         }
     }
-    fn outcome(&self, d: &Data, _action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool) {
+    fn outcome(
+        &self,
+        d: &Data,
+        _action: &[f64],
+        before: [f64; 2],
+        dt: f64,
+        info: &mut [f64],
+    ) -> (f64, bool) {
         let c = &self.config;
         let after = self.vel_pos(d);
         let x_vel = (after[0] - before[0]) / dt;
+        let y_vel = (after[1] - before[1]) / dt;
         let z = d.qpos().get(2).copied().unwrap_or(f64::NAN);
         let healthy = c.healthy_z_range.0 < z && z < c.healthy_z_range.1;
         let ctrl = c.ctrl_cost_weight * sum_of_squares(d.ctrl());
@@ -263,9 +323,17 @@ impl Task for Humanoid {
         let contact = raw.max(c.contact_cost_range.0).min(c.contact_cost_range.1);
         let forward = c.forward_reward_weight * x_vel;
         let survive = f64::from(u8::from(healthy)) * c.healthy_reward;
+        let [x, y, l0, l1, v0, v1, dist] = Self::position_info(d);
+        let values = [
+            x, y, l0, l1, v0, v1, dist, x_vel, y_vel, survive, forward, -ctrl, -contact,
+        ];
+        write_info(info, &values);
         (
             (forward + survive) - (ctrl + contact),
             !healthy && c.terminate_when_unhealthy,
         )
+    }
+    fn reset_info(&self, d: &Data, info: &mut [f64]) {
+        write_info(info, &Self::position_info(d));
     }
 }

@@ -1,7 +1,7 @@
 //! InvertedDoublePendulum-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, check_scale, need, size};
+use super::env::{Task, check_common, check_finite_field, check_scale, need, size, write_info};
 use crate::error::EnvError;
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
@@ -57,6 +57,10 @@ impl Default for InvertedDoublePendulumConfig {
 /// `healthy_reward · (not terminated) − (0.01 x² + (z − 2)²) − (1e-3 ω1² + 5e-3 ω2²)`, where
 /// `(x, _, z)` is the (lagged) world position of the site `tip` and ω the raw pole velocities.
 ///
+/// ## Info
+/// Step: `reward_survive` (the alive bonus), `distance_penalty`, `velocity_penalty` (both
+/// negated, as subtracted). No reset info. See [`MujocoEnv::info`](super::MujocoEnv::info).
+///
 /// ## Starting State
 /// `qpos0 + U(−s, s)`, velocities `s · N(0, 1)`, `s = reset_noise_scale`.
 ///
@@ -81,6 +85,8 @@ task_constructors!(InvertedDoublePendulum, InvertedDoublePendulumConfig);
 impl Task for InvertedDoublePendulum {
     type Config = InvertedDoublePendulumConfig;
     const ID: &'static str = "InvertedDoublePendulum-v5";
+    const INFO_KEYS: &'static [&'static str] =
+        &["reward_survive", "distance_penalty", "velocity_penalty"];
 
     config_accessors!(InvertedDoublePendulumConfig, reset_noise = Normal);
     fn validate(c: &InvertedDoublePendulumConfig) -> Result<(), EnvError> {
@@ -125,7 +131,14 @@ impl Task for InvertedDoublePendulum {
             *o = v;
         }
     }
-    fn outcome(&self, d: &Data, _action: &[f64], _before: [f64; 2], _dt: f64) -> (f64, bool) {
+    fn outcome(
+        &self,
+        d: &Data,
+        _action: &[f64],
+        _before: [f64; 2],
+        _dt: f64,
+        info: &mut [f64],
+    ) -> (f64, bool) {
         let tip = d.site_xpos().first().copied().unwrap_or([f64::NAN; 3]);
         let (x, y) = (tip[0], tip[2]);
         let terminated = y <= 1.0;
@@ -135,6 +148,7 @@ impl Task for InvertedDoublePendulum {
         let dist = 0.01 * (x * x) + (y - 2.0) * (y - 2.0);
         let vel = 1e-3 * (v1 * v1) + 5e-3 * (v2 * v2);
         let alive = self.config.healthy_reward * f64::from(u8::from(!terminated));
+        write_info(info, &[alive, -dist, -vel]);
         (alive - dist - vel, terminated)
     }
 }

@@ -1,7 +1,7 @@
 //! InvertedPendulum-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_scale, need, size};
+use super::env::{Task, check_common, check_scale, need, size, write_info};
 use crate::error::EnvError;
 use mujoco_rs::wrappers::MjModel;
 use serde::{Deserialize, Serialize};
@@ -53,6 +53,10 @@ impl Default for InvertedPendulumConfig {
 /// ## Rewards
 /// 1 per step while the pole is up, 0 on the terminating step.
 ///
+/// ## Info
+/// Step: `reward_survive` (the reward). No reset info. See
+/// [`MujocoEnv::info`](super::MujocoEnv::info).
+///
 /// ## Starting State
 /// `qpos0 + U(−s, s)`, velocities `U(−s, s)`, `s = reset_noise_scale`.
 ///
@@ -79,6 +83,7 @@ task_constructors!(InvertedPendulum, InvertedPendulumConfig);
 impl Task for InvertedPendulum {
     type Config = InvertedPendulumConfig;
     const ID: &'static str = "InvertedPendulum-v5";
+    const INFO_KEYS: &'static [&'static str] = &["reward_survive"];
 
     config_accessors!(InvertedPendulumConfig, reset_noise = Uniform);
     fn validate(c: &InvertedPendulumConfig) -> Result<(), EnvError> {
@@ -105,11 +110,20 @@ impl Task for InvertedPendulum {
             *o = *v;
         }
     }
-    fn outcome(&self, d: &Data, _action: &[f64], _before: [f64; 2], _dt: f64) -> (f64, bool) {
+    fn outcome(
+        &self,
+        d: &Data,
+        _action: &[f64],
+        _before: [f64; 2],
+        _dt: f64,
+        info: &mut [f64],
+    ) -> (f64, bool) {
         let finite = d.qpos().iter().chain(d.qvel()).all(|v| v.is_finite());
         let angle = d.qpos().get(1).copied().unwrap_or(f64::NAN);
         let terminated = !finite || angle.abs() > 0.2;
-        (if terminated { 0.0 } else { 1.0 }, terminated)
+        let reward = if terminated { 0.0 } else { 1.0 };
+        write_info(info, &[reward]);
+        (reward, terminated)
     }
 }
 // ANCHOR_END: inverted_pendulum_task

@@ -1,7 +1,7 @@
 //! Reacher-v5.
 
 use super::Data;
-use super::env::{Task, check_common, check_finite_field, need, size, uniform};
+use super::env::{Task, check_common, check_finite_field, need, size, uniform, write_info};
 use crate::error::EnvError;
 use crate::numpy::{all_f32, norm, sum_f32, sum_of_squares};
 use mujoco_rs::wrappers::MjModel;
@@ -59,6 +59,10 @@ impl Default for ReacherConfig {
 /// `−‖fingertip − target‖ · reward_dist_weight − Σ action² · reward_control_weight`, computed
 /// after the step.
 ///
+/// ## Info
+/// Step: `reward_dist`, `reward_ctrl` (the two reward terms). No reset info. See
+/// [`MujocoEnv::info`](super::MujocoEnv::info).
+///
 /// ## Starting State
 /// Joint angles `qpos0 + U(−0.1, 0.1)`; the target drawn from `U(−0.2, 0.2)²` until it lies
 /// within 0.2 of the origin; joint velocities `U(−0.005, 0.005)`, target velocity 0.
@@ -94,6 +98,7 @@ impl Reacher {
 impl Task for Reacher {
     type Config = ReacherConfig;
     const ID: &'static str = "Reacher-v5";
+    const INFO_KEYS: &'static [&'static str] = &["reward_dist", "reward_ctrl"];
 
     config_accessors!(ReacherConfig);
     fn validate(c: &ReacherConfig) -> Result<(), EnvError> {
@@ -175,7 +180,14 @@ impl Task for Reacher {
             *o = x;
         }
     }
-    fn outcome(&self, d: &Data, action: &[f64], _before: [f64; 2], _dt: f64) -> (f64, bool) {
+    fn outcome(
+        &self,
+        d: &Data,
+        action: &[f64],
+        _before: [f64; 2],
+        _dt: f64,
+        info: &mut [f64],
+    ) -> (f64, bool) {
         let c = &self.config;
         let reward_dist = -norm(&self.vec(d)) * c.reward_dist_weight;
         // `-np.square(action).sum() * w`: float32 throughout for a float32 action (NEP 50).
@@ -188,6 +200,7 @@ impl Task for Reacher {
         } else {
             -sum_of_squares(action) * c.reward_control_weight
         };
+        write_info(info, &[reward_dist, reward_ctrl]);
         (reward_dist + reward_ctrl, false)
     }
 }

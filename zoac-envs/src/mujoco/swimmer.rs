@@ -1,9 +1,10 @@
 //! Swimmer-v5.
 
-use super::Data;
 use super::env::{
-    Task, check_common, check_finite_field, check_scale, need, observe_qpos_qvel, size,
+    Task, check_common, check_finite_field, check_scale, need, observe_qpos_qvel, size, write_info,
+    xy_distance,
 };
+use super::{Ant, Data};
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
 use mujoco_rs::wrappers::MjModel;
@@ -67,6 +68,12 @@ impl Default for SwimmerConfig {
 /// `forward_reward_weight · x_vel − ctrl_cost_weight · Σ action²`,
 /// `x_vel = (qpos[0]_after − qpos[0]_before) / dt`.
 ///
+/// ## Info
+/// Step: `x_position`, `y_position` (`qpos[0]`, `qpos[1]`), `distance_from_origin` (their
+/// norm), `x_velocity`, `y_velocity`, `reward_forward`, `reward_ctrl` (the negated control
+/// cost). Reset: `x_position`, `y_position`, `distance_from_origin`. See
+/// [`MujocoEnv::info`](super::MujocoEnv::info).
+///
 /// ## Starting State
 /// `qpos0 + U(−s, s)`, velocities `U(−s, s)`, `s = reset_noise_scale`.
 ///
@@ -90,6 +97,16 @@ task_constructors!(Swimmer, SwimmerConfig);
 impl Task for Swimmer {
     type Config = SwimmerConfig;
     const ID: &'static str = "Swimmer-v5";
+    const INFO_KEYS: &'static [&'static str] = &[
+        "x_position",
+        "y_position",
+        "distance_from_origin",
+        "x_velocity",
+        "y_velocity",
+        "reward_forward",
+        "reward_ctrl",
+    ];
+    const RESET_INFO_KEYS: &'static [&'static str] = Ant::RESET_INFO_KEYS;
 
     config_accessors!(SwimmerConfig, reset_noise = Uniform);
     fn validate(c: &SwimmerConfig) -> Result<(), EnvError> {
@@ -130,10 +147,24 @@ impl Task for Swimmer {
         };
         observe_qpos_qvel(d, skip, None, obs);
     }
-    fn outcome(&self, d: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool) {
+    fn outcome(
+        &self,
+        d: &Data,
+        action: &[f64],
+        before: [f64; 2],
+        dt: f64,
+        info: &mut [f64],
+    ) -> (f64, bool) {
         let c = &self.config;
-        let x_vel = (d.qpos().first().copied().unwrap_or(0.0) - before[0]) / dt;
-        let reward = c.forward_reward_weight * x_vel - ctrl_cost(c.ctrl_cost_weight, action);
-        (reward, false)
+        let [x, y, dist] = xy_distance(d);
+        let x_vel = (x - before[0]) / dt;
+        let y_vel = (y - before[1]) / dt;
+        let forward = c.forward_reward_weight * x_vel;
+        let ctrl = ctrl_cost(c.ctrl_cost_weight, action);
+        write_info(info, &[x, y, dist, x_vel, y_vel, forward, -ctrl]);
+        (forward - ctrl, false)
+    }
+    fn reset_info(&self, d: &Data, info: &mut [f64]) {
+        write_info(info, &xy_distance(d));
     }
 }

@@ -1,8 +1,10 @@
 //! Walker2d-v5.
 
 use super::Data;
+use super::Hopper;
 use super::env::{
-    Task, check_common, check_finite_field, check_range, check_scale, need, observe_qpos_qvel, size,
+    Task, check_common, check_finite_field, check_range, check_scale, need, observe_qpos_qvel,
+    size, write_info, x_and_z_distance,
 };
 use crate::error::EnvError;
 use crate::numpy::ctrl_cost;
@@ -86,6 +88,11 @@ impl Default for Walker2dConfig {
 /// `(forward_reward_weight · x_vel + healthy_reward · healthy) − ctrl_cost_weight · Σ action²`,
 /// `x_vel = (qpos[0]_after − qpos[0]_before) / dt`.
 ///
+/// ## Info
+/// As Hopper's. Step: `x_position`, `z_distance_from_origin` (`qpos[1] − qpos0[1]`),
+/// `x_velocity`, `reward_forward`, `reward_ctrl`, `reward_survive`. Reset: `x_position`,
+/// `z_distance_from_origin`. See [`MujocoEnv::info`](super::MujocoEnv::info).
+///
 /// ## Starting State
 /// `qpos0 + U(−s, s)`, velocities `U(−s, s)`, `s = reset_noise_scale`.
 ///
@@ -105,6 +112,8 @@ pub struct Walker2d {
     config: Walker2dConfig,
     nq: usize,
     nv: usize,
+    /// `qpos0[1]`, Gymnasium's `init_qpos[1]`.
+    z0: f64,
 }
 
 task_constructors!(Walker2d, Walker2dConfig);
@@ -112,6 +121,8 @@ task_constructors!(Walker2d, Walker2dConfig);
 impl Task for Walker2d {
     type Config = Walker2dConfig;
     const ID: &'static str = "Walker2d-v5";
+    const INFO_KEYS: &'static [&'static str] = Hopper::INFO_KEYS;
+    const RESET_INFO_KEYS: &'static [&'static str] = Hopper::RESET_INFO_KEYS;
 
     config_accessors!(Walker2dConfig, reset_noise = Uniform);
     fn validate(c: &Walker2dConfig) -> Result<(), EnvError> {
@@ -130,6 +141,7 @@ impl Task for Walker2d {
             config: c.clone(),
             nq,
             nv,
+            z0: m.qpos0().get(1).copied().unwrap_or(0.0),
         })
     }
     fn obs_dim(&self) -> usize {
@@ -143,7 +155,14 @@ impl Task for Walker2d {
         let skip = usize::from(self.config.exclude_current_positions_from_observation);
         observe_qpos_qvel(d, skip, Some(10.0), obs);
     }
-    fn outcome(&self, d: &Data, action: &[f64], before: [f64; 2], dt: f64) -> (f64, bool) {
+    fn outcome(
+        &self,
+        d: &Data,
+        action: &[f64],
+        before: [f64; 2],
+        dt: f64,
+        info: &mut [f64],
+    ) -> (f64, bool) {
         let c = &self.config;
         let q = d.qpos();
         let x_vel = (q.first().copied().unwrap_or(0.0) - before[0]) / dt;
@@ -155,7 +174,13 @@ impl Task for Walker2d {
             && a < c.healthy_angle_range.1;
         let forward = c.forward_reward_weight * x_vel;
         let survive = f64::from(u8::from(healthy)) * c.healthy_reward;
-        let reward = (forward + survive) - ctrl_cost(c.ctrl_cost_weight, action);
+        let ctrl = ctrl_cost(c.ctrl_cost_weight, action);
+        let reward = (forward + survive) - ctrl;
+        let [x, z] = x_and_z_distance(d, self.z0);
+        write_info(info, &[x, z, x_vel, forward, -ctrl, survive]);
         (reward, !healthy && c.terminate_when_unhealthy)
+    }
+    fn reset_info(&self, d: &Data, info: &mut [f64]) {
+        write_info(info, &x_and_z_distance(d, self.z0));
     }
 }
