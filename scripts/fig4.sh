@@ -13,9 +13,6 @@ for n in 5 10 20 50; do
   sed "s/^rollout_len = .*/rollout_len = $n/" configs/zoac-halfcheetah-linear.toml > "$cfg"
   for s in $SEEDS; do
     out="runs/fig4/N$n-seed$s"
-    if [ -f "$out/summary.json" ]; then echo "skip $out (done)"; continue; fi
-    rm -rf "$out"
-    echo "== N=$n seed $s -> $out"
-    "$BIN" train --config "$cfg" --seed "$s" --eval-every 10 --quiet --out "$out"
+    train_run "$out" --config "$cfg" --seed "$s" --eval-every 10
   done
 done

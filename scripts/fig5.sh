@@ -28,9 +28,6 @@ variant neural-no-layer-norm "$neu" 's/^layer_norm = true/layer_norm = false/'
 for v in no-critic no-obs-norm no-gae top-b top-b-magnitude action-noise neural-no-layer-norm; do
   for s in $SEEDS; do
     out="runs/fig5/$v-seed$s"
-    if [ -f "$out/summary.json" ]; then echo "skip $out (done)"; continue; fi
-    rm -rf "$out"
-    echo "== $v seed $s -> $out"
-    "$BIN" train --config "runs/fig5/$v.toml" --seed "$s" --steps "$STEPS" --eval-every 10 --quiet --out "$out"
+    train_run "$out" --config "runs/fig5/$v.toml" --seed "$s" --steps "$STEPS" --eval-every 10
   done
 done

@@ -25,10 +25,7 @@ for t in $TASKS; do
     esac
     for s in $SEEDS; do
       out="runs/fig7/$p-$t-seed$s"
-      if [ -f "$out/summary.json" ]; then echo "skip $out (done)"; continue; fi
-      rm -rf "$out"
-      echo "== $p $t seed $s -> $out"
-      "$BIN" train --config "$cfg" --policy "$spec" --seed "$s" --eval-every 10 --quiet --out "$out" ${ZOAC_TRAIN_FLAGS:-}
+      train_run "$out" --config "$cfg" --policy "$spec" --seed "$s" --eval-every 10
     done
   done
 done

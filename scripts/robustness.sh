@@ -20,7 +20,11 @@ for t in $TASKS; do
       out="runs/robustness/$m-$t-seed$s.txt"
       if [ -s "$out" ]; then echo "skip $out (done)"; continue; fi
       echo "== $run"
-      "$BIN" robustness "$run" --best > "$out.tmp" && mv "$out.tmp" "$out"
+      if ! "$BIN" robustness "$run" --best > "$out.tmp"; then
+        echo "robustness failed for $run (partial output in $out.tmp)" >&2
+        exit 1
+      fi
+      mv "$out.tmp" "$out"
     done
   done
 done

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Table 1 from the run directories written by scripts/table1.sh.
 
-    python3 scripts/summarize_table1.py [RUNS_DIR] [OUT_DIR]
+    python3 scripts/summarize_table1.py [RUNS_DIR] [OUT_DIR]   (default runs/table1 docs/results/table1)
 
 Prints the Markdown table: per task and method, the mean ± sample std over seeds (with the
 seed count) of each run's best evaluation return within the task's step budget, the largest
@@ -9,9 +9,10 @@ return of its evaluations with env_steps <= 1e6 on InvertedDoublePendulum, 2e6 o
 HalfCheetah, 2e7 on Ant. A run's last iteration usually ends past the budget; evaluations there,
 the final one (summary.json) included, do not count. Copies all of each run's evaluation rows
 (iteration, env_steps, wall_time_s, eval_return) to OUT_DIR/<run>.csv, the final evaluation
-last. Runs without summary.json (unfinished) are skipped. Standard library only.
+last. Runs without summary.json (unfinished) or with "completed": false (interrupted) are
+skipped. Standard library only.
 """
-import os, statistics, sys
+import json, os, statistics, sys
 
 from summarize_runs import eval_rows, write_csv
 
@@ -33,7 +34,13 @@ for name in sorted(os.listdir(runs)):
     for m, _ in METHODS:
         if name.startswith(m + "-"):
             method, rest = m, name[len(m) + 1:]
-    task = rest.rsplit("-seed", 1)[0]
+    task = rest.rsplit("-seed", 1)[0] if rest is not None else None
+    if task not in BUDGET:
+        print(f"skip {name}: not a <method>-<task>-seed<k> run of Table 1", file=sys.stderr)
+        continue
+    if not json.load(open(s)).get("completed", False):
+        print(f"skip {name}: interrupted (resume it: zoac train --resume {d})", file=sys.stderr)
+        continue
     within = eval_rows(d, BUDGET[task])[0]
     if not within:
         sys.exit(f"{name}: no evaluation within {BUDGET[task]:g} env steps")

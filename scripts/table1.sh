@@ -38,10 +38,7 @@ for m in $METHODS; do
   for t in $TASKS; do
     for s in $SEEDS; do
       out="${TABLE1_DIR:-runs/table1}/$m-$t-seed$s"
-      if [ -f "$out/summary.json" ]; then echo "skip $out (done)"; continue; fi
-      rm -rf "$out"
-      echo "== $m $t seed $s -> $out"
-      "$BIN" train --config "$(config_for "$m" "$t")" --seed "$s" --eval-every "$(eval_every_for "$m" "$t")" --quiet --out "$out" ${ZOAC_TRAIN_FLAGS:-}
+      train_run "$out" --config "$(config_for "$m" "$t")" --seed "$s" --eval-every "$(eval_every_for "$m" "$t")"
     done
   done
 done

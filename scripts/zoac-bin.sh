@@ -7,3 +7,26 @@ if [ -z "$BIN" ]; then
   cargo build --release --quiet -p zoac-cli
   BIN=target/release/zoac
 fi
+
+# train_run OUT [zoac train flags…]: trains into OUT unless it holds a finished run
+# (summary.json with "completed": true). An interrupted or crashed run (a checkpoint, no
+# completed summary) is resumed, not thrown away; anything else in OUT is replaced.
+# $ZOAC_TRAIN_FLAGS (e.g. --threads 1) is added to either command.
+train_run() {
+  local out="$1"
+  shift
+  if [ -f "$out/summary.json" ] && grep -q '"completed": true' "$out/summary.json"; then
+    echo "skip $out (done)"
+    return 0
+  fi
+  if [ -f "$out/checkpoint.json" ] && [ -f "$out/config.toml" ]; then
+    echo "== resume $out"
+    # shellcheck disable=SC2086
+    "$BIN" train --resume "$out" --quiet ${ZOAC_TRAIN_FLAGS:-}
+    return
+  fi
+  rm -rf "$out"
+  echo "== $out"
+  # shellcheck disable=SC2086
+  "$BIN" train "$@" --quiet --out "$out" ${ZOAC_TRAIN_FLAGS:-}
+}

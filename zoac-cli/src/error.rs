@@ -69,6 +69,9 @@ pub enum CliError {
     /// Rank 0 of a distributed run failed while reading what it shares (the message is its).
     #[error("{0}")]
     Rank0(String),
+    /// Ctrl-C stopped the command (exit status 130); what was left undone.
+    #[error("interrupted: {0}")]
+    Interrupted(String),
 }
 
 /// `Result` with [`CliError`].

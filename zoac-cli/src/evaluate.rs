@@ -72,6 +72,9 @@ impl Loaded {
         cond: Condition,
         reset_seed: &(dyn Fn(u64) -> u64 + Sync),
     ) -> Result<Vec<f64>> {
+        if n == 0 || n > zoac_core::config::MAX_EVAL_EPISODES {
+            return Err(CliError::invalid("episodes", n, "must be in 1..=2^20"));
+        }
         let seed = self.cfg.train.seed;
         let idx: Vec<usize> = (0..n).collect();
         let chunks = idx

@@ -396,6 +396,10 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e @ CliError::Interrupted(_)) => {
+            eprintln!("{}", e.one_line());
+            ExitCode::from(130)
+        }
         Err(e) => {
             eprintln!("error: {}", e.one_line());
             ExitCode::FAILURE

@@ -20,6 +20,96 @@ pub const POLICY_FINAL: &str = "policy_final.json";
 pub const POLICY_BEST: &str = "policy_best.json";
 /// `summary.json`.
 pub const SUMMARY: &str = "summary.json";
+/// `run.json`: the resolved config the run was started with (JSON), which `--resume` checks
+/// `config.toml` against: only `steps` and `checkpoint_every` may change, and `--steps` /
+/// `--checkpoint-every` on a resume rewrite both files.
+pub const RUN_LOCK: &str = "run.json";
+
+/// Writes `config.toml` and `run.json` for `cfg` (atomically, each).
+///
+/// # Errors
+/// A file that cannot be written.
+pub fn write_config(dir: &Path, cfg: &RunConfig) -> Result<()> {
+    write_atomic(&dir.join(CONFIG), cfg.to_toml()?.as_bytes())?;
+    let json = serde_json::to_vec_pretty(cfg)
+        .map_err(|e| CliError::run_dir(dir, format!("cannot write {RUN_LOCK}: {e}")))?;
+    write_atomic(&dir.join(RUN_LOCK), &json)
+}
+
+/// The first key path (`policy.kind`, `train.algorithm.sigma`, …) where two JSON values
+/// differ, with both values; `None` when they are equal.
+pub fn first_difference(
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    path: &str,
+) -> Option<(String, String, String)> {
+    use serde_json::Value;
+    let join = |k: &str| {
+        if path.is_empty() {
+            k.to_string()
+        } else {
+            format!("{path}.{k}")
+        }
+    };
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            // A tagged value's tag first: a changed kind explains its other fields.
+            keys.sort_by_key(|k| (!matches!(k.as_str(), "kind" | "name"), k.as_str()));
+            keys.dedup();
+            keys.into_iter().find_map(|k| match (x.get(k), y.get(k)) {
+                (Some(u), Some(v)) => first_difference(u, v, &join(k)),
+                (u, v) => Some((
+                    join(k),
+                    u.map_or("(absent)".into(), Value::to_string),
+                    v.map_or("(absent)".into(), Value::to_string),
+                )),
+            })
+        }
+        _ if a == b => None,
+        _ => Some((
+            if path.is_empty() {
+                "(whole)".into()
+            } else {
+                path.to_string()
+            },
+            a.to_string(),
+            b.to_string(),
+        )),
+    }
+}
+
+/// Checks the config a resume will use against the run's `run.json` (when the run has one:
+/// runs made before it existed have none). `steps` and `checkpoint_every` may differ.
+///
+/// # Errors
+/// A difference, naming the first key and both values; an unreadable `run.json`.
+pub fn check_resume_config(dir: &Path, cfg: &RunConfig) -> Result<()> {
+    let path = dir.join(RUN_LOCK);
+    if !path.is_file() {
+        return Ok(());
+    }
+    let bytes = std::fs::read(&path).map_err(CliError::io(&path))?;
+    let bad = |e: serde_json::Error| CliError::run_dir(dir, format!("{RUN_LOCK}: {e}"));
+    let mut started: serde_json::Value = serde_json::from_slice(&bytes).map_err(bad)?;
+    let mut now = serde_json::to_value(cfg).map_err(bad)?;
+    for v in [&mut started, &mut now] {
+        if let Some(o) = v.as_object_mut() {
+            o.remove("steps");
+            o.remove("checkpoint_every");
+        }
+    }
+    match first_difference(&started, &now, "") {
+        None => Ok(()),
+        Some((key, was, is)) => Err(CliError::run_dir(
+            dir,
+            format!(
+                "{CONFIG} changes `{key}` from {was} (the run's start, {RUN_LOCK}) to {is}; \
+                 a resume continues the same run: only steps and checkpoint_every may change"
+            ),
+        )),
+    }
+}
 
 /// The columns of `metrics.csv`.
 pub const METRICS_HEADER: &str = "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,steps_per_s,value_bias,value_pi";

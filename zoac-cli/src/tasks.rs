@@ -40,6 +40,8 @@ pub struct Setup {
     pub policy: Box<dyn Policy>,
     /// Action bounds.
     pub action_space: BoxSpace,
+    /// The task's time limit (`None`: none).
+    pub max_episode_steps: Option<usize>,
 }
 
 impl Setup {
@@ -54,11 +56,13 @@ impl Setup {
         let task = Task::new(&cfg.env, args.as_ref())?;
         let probe = task.make()?;
         let action_space = probe.action_space();
+        let max_episode_steps = probe.max_episode_steps();
         let policy = build_policy(&cfg.policy, &*probe, cfg.train.seed)?;
         Ok(Setup {
             task,
             policy,
             action_space,
+            max_episode_steps,
         })
     }
 }

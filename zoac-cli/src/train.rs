@@ -64,6 +64,14 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
             ));
         }
         let mut cfg = shared_config(cluster, || rundir::load_config(dir))?;
+        if cluster.is_root() {
+            rundir::check_resume_config(dir, &cfg)?;
+        }
+        let changed = req.overrides.steps.is_some_and(|s| s != cfg.steps)
+            || req
+                .overrides
+                .checkpoint_every
+                .is_some_and(|c| c != cfg.checkpoint_every);
         if let Some(s) = req.overrides.steps {
             cfg.steps = s;
         }
@@ -78,6 +86,10 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
             }
             return Ok(());
         }
+        // The new budget is the run's from now on: a later `--resume DIR` keeps it.
+        if changed && cluster.is_root() {
+            rundir::write_config(dir, &cfg)?;
+        }
         return run_one(&cfg, setup, dir, true, req.quiet, stop, cluster);
     }
     let mut base = shared_config(cluster, || match &req.config {
@@ -90,13 +102,29 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
     } else {
         req.seeds.clone()
     };
-    // Validate every run (and build its task and policy) before writing anything.
+    // Validate every run (build its task, policy and trainer, and check its directory) before
+    // writing anything.
+    let several = seeds.len() > 1;
     let mut runs = Vec::with_capacity(seeds.len());
     for &seed in &seeds {
         let mut cfg = base.clone();
         cfg.train.seed = seed;
         cfg.validate()?;
         let setup = Setup::new(&cfg)?;
+        // The checks the trainer makes with the policy and the task (noise table against the
+        // parameter count, time limits), without building the noise table twice.
+        cfg.train
+            .validate_for(setup.policy.num_params(), setup.max_episode_steps)?;
+        if let Some(out) = &req.out
+            && cluster.is_root()
+        {
+            let dir = if several {
+                out.join(format!("seed{seed}"))
+            } else {
+                out.clone()
+            };
+            check_new_dir(&dir)?;
+        }
         runs.push((cfg, setup));
     }
     if req.dry_run {
@@ -110,11 +138,18 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
         &cluster.share("run name", || Ok(rundir::timestamp().into_bytes()))?,
     )
     .into_owned();
-    let several = runs.len() > 1;
+    let mut left: Vec<u64> = seeds.clone();
     for (cfg, setup) in runs {
         if stop.load(Ordering::SeqCst) {
-            break;
+            return Err(CliError::Interrupted(format!(
+                "seeds not started: {}",
+                left.iter()
+                    .map(u64::to_string)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
         }
+        left.retain(|&s| s != cfg.train.seed);
         let name = format!("{}-seed{}-{stamp}", cfg.run_name(), cfg.train.seed);
         let dir = match (&req.out, several) {
             (Some(out), false) => out.clone(),
@@ -129,14 +164,23 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
     Ok(())
 }
 
-/// Creates a fresh run directory; refuses one that already holds a run.
-fn prepare_new_dir(dir: &Path) -> Result<()> {
+/// Refuses a directory that already holds a run.
+fn check_new_dir(dir: &Path) -> Result<()> {
     if dir.join(rundir::CHECKPOINT).exists() || dir.join(rundir::CONFIG).exists() {
         return Err(CliError::run_dir(
             dir,
             "already holds a run; use --resume to continue it or choose another --out",
         ));
     }
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::run_dir(dir, "exists and is not a directory"));
+    }
+    Ok(())
+}
+
+/// Creates a fresh run directory; refuses one that already holds a run.
+fn prepare_new_dir(dir: &Path) -> Result<()> {
+    check_new_dir(dir)?;
     std::fs::create_dir_all(dir).map_err(CliError::io(dir))
 }
 
@@ -205,10 +249,19 @@ fn run_one(
         })?;
         let ckpt = Checkpoint::<MlpCritic>::from_json(&bytes, &ckpt_path.display().to_string())?;
         if ckpt.config != cfg.train {
+            let diff = match (
+                serde_json::to_value(&ckpt.config),
+                serde_json::to_value(&cfg.train),
+            ) {
+                (Ok(a), Ok(b)) => rundir::first_difference(&a, &b, "train")
+                    .map(|(k, was, is)| format!(": `{k}` is {is} there, {was} in the checkpoint")),
+                _ => None,
+            };
             return Err(zoac_core::Error::CheckpointMismatch(format!(
-                "the [train] settings of {} differ from those in {}",
+                "the [train] settings of {} differ from those in {}{}",
                 rundir::CONFIG,
-                ckpt_path.display()
+                ckpt_path.display(),
+                diff.unwrap_or_default()
             ))
             .into());
         }
@@ -220,7 +273,7 @@ fn run_one(
     } else {
         let t = Trainer::new(cfg.train.clone(), task, policy.clone())?;
         if root {
-            rundir::write_atomic(&dir.join(rundir::CONFIG), cfg.to_toml()?.as_bytes())?;
+            rundir::write_config(dir, cfg)?;
             rundir::write_atomic(
                 &metrics_path,
                 format!("{}\n", rundir::METRICS_HEADER).as_bytes(),
@@ -354,6 +407,14 @@ fn run_one(
             dir.display()
         );
     }
+    let interrupted_err = || {
+        CliError::Interrupted(format!(
+            "{} stopped at {} steps; continue with `zoac train --resume {}`",
+            dir.display(),
+            summary.env_steps,
+            dir.display()
+        ))
+    };
     if !quiet {
         println!(
             "{}: {} iterations, {} steps in {:.1} s ({:.0} steps/s); final eval return {:.2}, best {:.2}",
@@ -365,6 +426,9 @@ fn run_one(
             final_eval,
             best_eval
         );
+    }
+    if interrupted {
+        return Err(interrupted_err());
     }
     Ok(())
 }

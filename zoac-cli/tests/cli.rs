@@ -291,8 +291,12 @@ fn ctrl_c_checkpoints_and_exits_cleanly() {
     assert!(st.success());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
-    assert!(err.contains("interrupted"), "{err}");
+    // 130, as a shell reports SIGINT: a script running several trainings stops here.
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted") && err.contains("--resume"),
+        "{err}"
+    );
     assert!(!err.contains("panicked"));
     let s = json(&run.join("summary.json"));
     assert_eq!(s["completed"], false);
@@ -301,6 +305,92 @@ fn ctrl_c_checkpoints_and_exits_cleanly() {
         .unwrap();
     assert_eq!(Some(it), s["iterations"].as_u64());
     assert!(s["env_steps"].as_u64().unwrap() < 1_000_000);
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn resume_keeps_a_new_budget_and_refuses_a_changed_run() {
+    let d = scratch("resume-budget");
+    let cfg = quick_config(&d, 2560, "");
+    let run = d.join("run");
+    train(&cfg, &run, &[]);
+    // A larger budget given on --resume is the run's from then on.
+    run_ok(
+        zoac()
+            .args(["train", "--quiet", "--steps", "5120", "--resume"])
+            .arg(&run),
+    );
+    let toml = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(toml.contains("steps = 5120"), "{toml}");
+    assert_eq!(json(&run.join("summary.json"))["env_steps"], 5120);
+    // So a plain --resume later has nothing left to do and keeps 5120.
+    run_ok(zoac().args(["train", "--quiet", "--resume"]).arg(&run));
+    assert_eq!(json(&run.join("summary.json"))["env_steps"], 5120);
+    // Editing the controller (same parameter count) of a run is refused, naming the key.
+    let edited = toml
+        .replace("kind = \"linear\"", "kind = \"toeplitz\"")
+        .replace("bias = false\n", "");
+    assert_ne!(edited, toml);
+    std::fs::write(run.join("config.toml"), edited).unwrap();
+    let out = zoac()
+        .args(["train", "--quiet", "--steps", "7680", "--resume"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("policy.kind") && err.contains("toeplitz"),
+        "{err}"
+    );
+    // A changed [train] setting names the setting.
+    std::fs::write(run.join("config.toml"), &toml).unwrap();
+    std::fs::remove_file(run.join("run.json")).unwrap();
+    let changed = toml.replace("eval_episodes = 3", "eval_episodes = 4");
+    assert_ne!(changed, toml);
+    std::fs::write(run.join("config.toml"), changed).unwrap();
+    let out = zoac()
+        .args(["train", "--quiet", "--resume"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("train.eval_episodes"), "{err}");
+    // An absurd episode count is refused, not a capacity-overflow panic.
+    let out = zoac()
+        .args(["eval", "--episodes", "4611686018427387904"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && !err.contains("panicked"), "{err}");
+    assert!(err.contains("episodes"), "{err}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn several_seeds_check_every_directory_before_training() {
+    let d = scratch("seeds-occupied");
+    let cfg = quick_config(&d, 2560, "");
+    let out = d.join("multi");
+    train(&cfg, &out.join("seed2"), &[]);
+    let res = zoac()
+        .args(["train", "--quiet", "--seeds", "1,2", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(!res.status.success());
+    assert!(
+        err.contains("seed2") && err.contains("already holds a run"),
+        "{err}"
+    );
+    assert!(
+        !out.join("seed1").exists(),
+        "seed 1 must not have trained first"
+    );
     std::fs::remove_dir_all(&d).ok();
 }
 
@@ -484,6 +574,25 @@ fn bad_input_gives_one_clear_line() {
         "env = \"Pendulum-v1\"\n[train.algorithm]\nname = \"zoac\"\nsigmaa = 0.1\n",
     );
     bad(&d, &["train", "--config", &nested], "sigmaa");
+    // Settings only the trainer can judge (they need the policy) fail in --dry-run too.
+    let short = w(
+        "short.toml",
+        "env = \"Pendulum-v1\"\n[train]\nnoise_table_size = 2\n",
+    );
+    bad(
+        &d,
+        &["train", "--dry-run", "--config", &short],
+        "`noise_table_size` = 2",
+    );
+    let many = w(
+        "many.toml",
+        "env = \"Pendulum-v1\"\n[train.algorithm]\nname = \"zoac\"\nworkers = 1000000000\n",
+    );
+    bad(
+        &d,
+        &["train", "--dry-run", "--config", &many],
+        "`workers` = 1000000000",
+    );
     let ty = w("type.toml", "env = \"Pendulum-v1\"\nsteps = \"lots\"\n");
     bad(&d, &["train", "--config", &ty], "invalid type");
     let syntax = w("syntax.toml", "env = \"Pendulum-v1\n");

@@ -313,6 +313,25 @@ fn at_least_one(field: &'static str, v: usize) -> Result<()> {
     }
 }
 
+/// The most workers or directions one process or run takes (each worker holds a task).
+pub const MAX_WORKERS: usize = 1 << 16;
+/// The most evaluation episodes.
+pub const MAX_EVAL_EPISODES: usize = 1 << 20;
+/// The largest noise table, in f32 entries (8 GiB).
+pub const MAX_NOISE_TABLE: usize = 1 << 31;
+
+fn count_in(field: &'static str, v: usize, max: usize, reason: &'static str) -> Result<()> {
+    at_least_one(field, v)?;
+    if v > max {
+        return Err(Error::invalid(field, v, reason));
+    }
+    Ok(())
+}
+
+fn workers(field: &'static str, v: usize) -> Result<()> {
+    count_in(field, v, MAX_WORKERS, "must be at most 65536")
+}
+
 fn finite(field: &'static str, v: f64) -> Result<()> {
     if v.is_finite() {
         Ok(())
@@ -327,7 +346,7 @@ impl ZoacConfig {
     /// # Errors
     /// The first invalid field, by name and value.
     pub fn validate(&self) -> Result<()> {
-        at_least_one("workers", self.workers)?;
+        workers("workers", self.workers)?;
         at_least_one("rollout_len", self.rollout_len)?;
         at_least_one("segments", self.segments)?;
         positive("sigma", self.sigma)?;
@@ -374,8 +393,8 @@ impl EsConfig {
     /// # Errors
     /// The first invalid field, by name and value.
     pub fn validate(&self) -> Result<()> {
-        at_least_one("workers", self.workers)?;
-        at_least_one("directions", self.directions)?;
+        workers("workers", self.workers)?;
+        workers("directions", self.directions)?;
         positive("sigma", self.sigma)?;
         self.optimizer.validate("optimizer")?;
         if !(self.l2.is_finite() && self.l2 >= 0.0) {
@@ -391,8 +410,8 @@ impl ArsConfig {
     /// # Errors
     /// The first invalid field, by name and value.
     pub fn validate(&self) -> Result<()> {
-        at_least_one("workers", self.workers)?;
-        at_least_one("directions", self.directions)?;
+        workers("workers", self.workers)?;
+        workers("directions", self.directions)?;
         if self.top_b == 0 || self.top_b > self.directions {
             return Err(Error::invalid(
                 "top_b",
@@ -418,8 +437,53 @@ impl TrainConfig {
             Algorithm::Ars(c) => c.validate()?,
         }
         positive("obs_norm.clip", self.obs_norm.clip)?;
-        at_least_one("noise_table_size", self.noise_table_size)?;
-        at_least_one("eval_episodes", self.eval_episodes)
+        count_in(
+            "noise_table_size",
+            self.noise_table_size,
+            MAX_NOISE_TABLE,
+            "must be at most 2^31",
+        )?;
+        count_in(
+            "eval_episodes",
+            self.eval_episodes,
+            MAX_EVAL_EPISODES,
+            "must be at most 2^20",
+        )
+    }
+
+    /// The checks that need the policy and the task: a noise table at least `num_params`
+    /// long, and a time limit where the algorithm or the evaluation needs one. Run by
+    /// [`Trainer::new`](crate::Trainer::new); callers that validate before building (the
+    /// `zoac` command) run it too.
+    ///
+    /// # Errors
+    /// The first setting that does not fit, by name and value.
+    pub fn validate_for(&self, num_params: usize, time_limit: Option<usize>) -> Result<()> {
+        if num_params == 0 || num_params > self.noise_table_size {
+            return Err(Error::invalid(
+                "noise_table_size",
+                self.noise_table_size,
+                "must be at least the number of policy parameters (and the policy must have some)",
+            ));
+        }
+        if time_limit.is_none() {
+            if !matches!(self.algorithm, Algorithm::Zoac(_)) {
+                return Err(Error::invalid(
+                    "algorithm",
+                    self.algorithm.name(),
+                    "episode-wise perturbation (ES/ARS) needs a task with a time limit",
+                ));
+            }
+            if self.eval_every > 0 {
+                return Err(Error::invalid(
+                    "eval_every",
+                    self.eval_every,
+                    "evaluation runs whole episodes and needs a task with a time limit: \
+                     give the task a max_episode_steps, or set eval_every = 0",
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

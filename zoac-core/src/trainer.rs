@@ -543,26 +543,10 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let d = policy.num_params();
         let theta = policy.params();
         check_finite("initial parameters", &theta)?;
+        let max_episode_steps = probe.max_episode_steps();
+        config.validate_for(d, max_episode_steps)?;
         let noise = NoiseTable::new(config.noise_table_size, config.seed)?;
         noise.check_dim(d)?;
-        let max_episode_steps = probe.max_episode_steps();
-        if max_episode_steps.is_none() {
-            if !matches!(config.algorithm, Algorithm::Zoac(_)) {
-                return Err(Error::invalid(
-                    "algorithm",
-                    config.algorithm.name(),
-                    "episode-wise perturbation (ES/ARS) needs a task with a time limit",
-                ));
-            }
-            if config.eval_every > 0 {
-                return Err(Error::invalid(
-                    "eval_every",
-                    config.eval_every,
-                    "evaluation runs whole episodes and needs a task with a time limit: \
-                     give the task a max_episode_steps, or set eval_every = 0",
-                ));
-            }
-        }
         let actor_opt = match &config.algorithm {
             Algorithm::Zoac(z) => Some(Adam::new(d, z.actor)?),
             Algorithm::Es(e) => Some(Adam::new(d, e.optimizer)?),
