@@ -43,12 +43,17 @@ pub fn conformance(reference: &Path, modes: Modes, obs_tol: f64, reward_tol: f64
         println!("{} {report}", if ok { "PASS" } else { "FAIL" });
         if !ok {
             failures.push(format!(
-                "{} {mode}: obs max|Δ| {:.3e} (reset {:.3e}), reward max rel|Δ| {:.3e}, {} flag mismatches",
+                "{} {mode}: obs max|Δ| {:.3e} (reset {:.3e}), reward max rel|Δ| {:.3e}, {} flag mismatches, info max rel|Δ| {:.3e} (reset {:.3e}; worst `{}` at step {}), {} info key mismatches",
                 report.env_id,
                 report.obs_max_abs,
                 report.reset_obs_max_abs,
                 report.reward_max_rel,
-                report.flag_mismatches.len()
+                report.flag_mismatches.len(),
+                report.info_max_rel,
+                report.reset_info_max_rel,
+                report.info_worst_key,
+                report.info_worst_step,
+                report.info_key_mismatches.len()
             ));
         }
     }

@@ -735,6 +735,20 @@ fn conformance_passes_on_the_fixture_and_fails_on_a_tampered_one() {
         err.starts_with("error: conformance:") && err.contains("reward"),
         "{err}"
     );
+    // A tampered info value alone fails too, naming the key.
+    let mut v = json(&fixture);
+    let x = v["steps"][7]["info"]["x_velocity"].as_f64().unwrap();
+    v["steps"][7]["info"]["x_velocity"] = serde_json::json!(x + 0.5);
+    std::fs::write(&tampered, serde_json::to_string(&v).unwrap()).unwrap();
+    let out = zoac()
+        .arg("conformance")
+        .arg("--reference")
+        .arg(&tampered)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("worst `x_velocity` at step 7"), "{err}");
     bad(
         &d,
         &["conformance", "--reference", "nope.json"],
