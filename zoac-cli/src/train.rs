@@ -102,9 +102,18 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
     } else {
         req.seeds.clone()
     };
-    // Validate every run (build its task, policy and trainer, and check its directory) before
-    // writing anything.
+    // Validate every run (build its task and policy, check the trainer's settings for them and
+    // its directory) before writing anything.
     let several = seeds.len() > 1;
+    let out_dir = |seed: u64| {
+        req.out.as_ref().map(|out| {
+            if several {
+                out.join(format!("seed{seed}"))
+            } else {
+                out.clone()
+            }
+        })
+    };
     let mut runs = Vec::with_capacity(seeds.len());
     for &seed in &seeds {
         let mut cfg = base.clone();
@@ -115,14 +124,9 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
         // parameter count, time limits), without building the noise table twice.
         cfg.train
             .validate_for(setup.policy.num_params(), setup.max_episode_steps)?;
-        if let Some(out) = &req.out
+        if let Some(dir) = out_dir(seed)
             && cluster.is_root()
         {
-            let dir = if several {
-                out.join(format!("seed{seed}"))
-            } else {
-                out.clone()
-            };
             check_new_dir(&dir)?;
         }
         runs.push((cfg, setup));
@@ -138,24 +142,20 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
         &cluster.share("run name", || Ok(rundir::timestamp().into_bytes()))?,
     )
     .into_owned();
-    let mut left: Vec<u64> = seeds.clone();
-    for (cfg, setup) in runs {
+    for (i, (cfg, setup)) in runs.into_iter().enumerate() {
         if stop.load(Ordering::SeqCst) {
             return Err(CliError::Interrupted(format!(
                 "seeds not started: {}",
-                left.iter()
+                seeds[i..]
+                    .iter()
                     .map(u64::to_string)
                     .collect::<Vec<_>>()
                     .join(", ")
             )));
         }
-        left.retain(|&s| s != cfg.train.seed);
-        let name = format!("{}-seed{}-{stamp}", cfg.run_name(), cfg.train.seed);
-        let dir = match (&req.out, several) {
-            (Some(out), false) => out.clone(),
-            (Some(out), true) => out.join(format!("seed{}", cfg.train.seed)),
-            (None, _) => Path::new("runs").join(name),
-        };
+        let dir = out_dir(cfg.train.seed).unwrap_or_else(|| {
+            Path::new("runs").join(format!("{}-seed{}-{stamp}", cfg.run_name(), cfg.train.seed))
+        });
         if cluster.is_root() {
             prepare_new_dir(&dir)?;
         }

@@ -75,7 +75,8 @@ pub struct IterReport {
     /// The critic's bias on this evaluation's episodes (the paper's Fig. 6): the mean over
     /// their states of `V_w(s) − V^π(s)`, with `V^π(s)` the discounted reward-to-go of the
     /// noise-free policy along the episode (of the rewards the critic learns, `reward −
-    /// reward_shift`) and `V_w` the critic after its fit on this iteration's data. States of an episode cut off by its time limit count only while the
+    /// reward_shift`) and `V_w` the critic after its fit on this iteration's data. States of
+    /// an episode cut off by its time limit count only while the
     /// rewards after the cut would weigh at most [`BIAS_TAIL`] (with γ = 0.99 all but the
     /// last 458); a terminated episode counts every state. ZOAC with a critic only; `None`
     /// without an evaluation or when no state counts.
@@ -544,9 +545,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let theta = policy.params();
         check_finite("initial parameters", &theta)?;
         let max_episode_steps = probe.max_episode_steps();
-        config.validate_for(d, max_episode_steps)?;
+        config.validate_for(d, max_episode_steps)?; // includes the noise table's length
         let noise = NoiseTable::new(config.noise_table_size, config.seed)?;
-        noise.check_dim(d)?;
         let actor_opt = match &config.algorithm {
             Algorithm::Zoac(z) => Some(Adam::new(d, z.actor)?),
             Algorithm::Es(e) => Some(Adam::new(d, e.optimizer)?),
