@@ -1,36 +1,43 @@
 #!/usr/bin/env python3
 """How often a set of k seeds would meet a bar: each run's best evaluation return (the largest
-`eval_return` of its committed evaluation rows), their mean and sample std, and the share of
+`eval_return` of its committed evaluation rows, only those at env_steps <= N with --steps N, the
+budget rule of Table 1), their mean and sample std, and the share of
 all k-seed subsets whose mean reaches BAR; then a percentile bootstrap of the mean over all the
 runs (resampled with replacement, a fixed seed) and its 95 % interval.
 
-    python3 scripts/seed_subsets.py --k 5 --bar 3300 docs/results/table1/zoac-linear-hopper-seed*.csv ...
+    python3 scripts/seed_subsets.py --k 5 --bar 3300 --steps 2000000 docs/results/table1/zoac-linear-hopper-seed*.csv ...
 
 Used in docs/results.md to compare the paper's 5-seed figures with ours over more seeds.
 Standard library only.
 """
 import argparse
-import csv
 import itertools
 import os
 import random
 import statistics
 
+from summarize_runs import csv_best
 
-def best(path):
-    with open(path) as f:
-        return max(float(r["eval_return"]) for r in csv.DictReader(f) if r.get("eval_return"))
+
+def best(path, limit=None):
+    """The largest evaluation return of a committed CSV, within `limit` env steps if given."""
+    v = csv_best(path, limit)
+    if v is None:
+        raise SystemExit(f"{path}: no evaluation" + (f" within {limit} env steps" if limit else ""))
+    return v
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--k", type=int, default=5)
     ap.add_argument("--bar", type=float, required=True)
+    ap.add_argument("--steps", type=int, default=None,
+                    help="only evaluations at env_steps <= STEPS count (the step budget)")
     ap.add_argument("--resamples", type=int, default=20000,
                     help="bootstrap resamples of the mean (0: none)")
     ap.add_argument("csvs", nargs="+")
     a = ap.parse_args()
-    vals = [best(p) for p in a.csvs]
+    vals = [best(p, a.steps) for p in a.csvs]
     for p, v in zip(a.csvs, vals):
         print(f"{os.path.basename(p)}: {v:.2f}")
     n = len(vals)

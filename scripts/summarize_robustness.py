@@ -9,7 +9,6 @@ range of the per-policy drops. Prints Markdown rows. Standard library only.
 """
 import glob, os, re, statistics, sys
 
-root = sys.argv[1] if len(sys.argv) > 1 else "runs/robustness"
 TASKS = [("halfcheetah", "HalfCheetah-v5"), ("hopper", "Hopper-v5"),
          ("idp", "InvertedDoublePendulum-v5"), ("ant", "Ant-v5")]
 METHODS = [("zoac-linear", "ZOAC (linear)"), ("zoac-neural", "ZOAC (neural)"),
@@ -27,19 +26,30 @@ def parse(path):
     return vals
 
 
-print("| task | method | policies | clean | obs. noise σ = 0.1 | param. noise σ = 0.05 |")
-print("|---|---|---:|---:|---:|---:|")
-for t, tname in TASKS:
-    for m, mname in METHODS:
-        files = sorted(glob.glob(os.path.join(root, f"{m}-{t}-seed*.txt")))
-        rows = [parse(f) for f in files]
-        rows = [r for r in rows if len(r) == 3]
-        if not rows:
-            continue
-        mean = {k: statistics.mean(r[k] for r in rows) for k in ("clean", "obs", "param")}
-        cells = []
-        for k in ("obs", "param"):
-            drops = [100 * (r[k] / r["clean"] - 1) for r in rows if r["clean"] != 0]
-            rel = 100 * (mean[k] / mean["clean"] - 1)
-            cells.append(f"{mean[k]:.1f} ({rel:+.1f} %; per policy {min(drops):+.0f} to {max(drops):+.0f} %)")
-        print(f"| {tname} | {mname} | {len(rows)} | {mean['clean']:.1f} | {cells[0]} | {cells[1]} |")
+HEADER = ["| task | method | policies | clean | obs. noise σ = 0.1 | param. noise σ = 0.05 |",
+          "|---|---|---:|---:|---:|---:|"]
+
+
+def table_rows(root):
+    """The table's rows (Markdown lines) for the robustness outputs in directory `root`."""
+    out = []
+    for t, tname in TASKS:
+        for m, mname in METHODS:
+            files = sorted(glob.glob(os.path.join(root, f"{m}-{t}-seed*.txt")))
+            rows = [parse(f) for f in files]
+            rows = [r for r in rows if len(r) == 3]
+            if not rows:
+                continue
+            mean = {k: statistics.mean(r[k] for r in rows) for k in ("clean", "obs", "param")}
+            cells = []
+            for k in ("obs", "param"):
+                drops = [100 * (r[k] / r["clean"] - 1) for r in rows if r["clean"] != 0]
+                rel = 100 * (mean[k] / mean["clean"] - 1)
+                cells.append(f"{mean[k]:.1f} ({rel:+.1f} %; per policy {min(drops):+.0f} to {max(drops):+.0f} %)")
+            out.append(f"| {tname} | {mname} | {len(rows)} | {mean['clean']:.1f} | {cells[0]} | {cells[1]} |")
+    return out
+
+
+if __name__ == "__main__":
+    root = sys.argv[1] if len(sys.argv) > 1 else "runs/robustness"
+    print("\n".join(HEADER + table_rows(root)))

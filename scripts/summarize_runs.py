@@ -9,7 +9,7 @@ with an eval_return and, last, the evaluation at the end of the run, which is in
 only. Prints a Markdown table; with --csv, copies each run's evaluations (iteration,
 env_steps, wall_time_s, eval_return) to OUT_DIR/<run>.csv. Standard library only.
 """
-import csv, json, os, sys
+import csv, json, os, statistics, sys
 
 
 def eval_rows(d, limit=None):
@@ -35,6 +35,24 @@ def eval_rows(d, limit=None):
             rows.append([str(summary["iterations"]), str(at), str(summary["wall_time_s"]), str(final)])
             steps = max(steps, at)
     return rows, steps
+
+
+def csv_best(path, limit=None):
+    """The largest eval_return of a committed evaluation CSV (as write_csv writes them), over the
+    rows at env_steps <= `limit` if given; None if there is none."""
+    with open(path) as f:
+        vals = [float(r["eval_return"]) for r in csv.DictReader(f)
+                if r.get("eval_return") and (limit is None or int(r["env_steps"]) <= limit)]
+    return max(vals) if vals else None
+
+
+def mean_std_cell(values):
+    """A table cell as Table 1 gives it: "mean ± sample std (k seeds)", "x (1 seed)" or "not run"."""
+    if not values:
+        return "not run"
+    if len(values) == 1:
+        return f"{values[0]:.2f} (1 seed)"
+    return f"{statistics.mean(values):.2f} ± {statistics.stdev(values):.2f} ({len(values)} seeds)"
 
 
 def write_csv(path, rows):

@@ -12,9 +12,9 @@ the final one (summary.json) included, do not count. Copies all of each run's ev
 last. Runs without summary.json (unfinished) or with "completed": false (interrupted) are
 skipped. Standard library only.
 """
-import json, os, statistics, sys
+import json, os, sys
 
-from summarize_runs import eval_rows, write_csv
+from summarize_runs import eval_rows, mean_std_cell, write_csv
 
 runs = sys.argv[1] if len(sys.argv) > 1 else "runs/table1"
 out = sys.argv[2] if len(sys.argv) > 2 else "docs/results/table1"
@@ -50,13 +50,5 @@ for name in sorted(os.listdir(runs)):
 print("| method | " + " | ".join(t for _, t in TASKS) + " |")
 print("|---|" + "---:|" * len(TASKS))
 for m, label in METHODS:
-    cells = []
-    for t, _ in TASKS:
-        v = best.get((m, t), [])
-        if not v:
-            cells.append("not run")
-        elif len(v) == 1:
-            cells.append(f"{v[0]:.2f} (1 seed)")
-        else:
-            cells.append(f"{statistics.mean(v):.2f} ± {statistics.stdev(v):.2f} ({len(v)} seeds)")
+    cells = [mean_std_cell(best.get((m, t), [])) for t, _ in TASKS]
     print(f"| {label} | " + " | ".join(cells) + " |")

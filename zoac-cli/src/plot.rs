@@ -306,6 +306,9 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(23, 190, 207),
 ];
 
+/// The line patterns, one per round of [`COLORS`]: solid, dashed, dotted (on, off in pixels).
+const DASHES: [Option<(i32, i32)>; 3] = [None, Some((8, 5)), Some((2, 4))];
+
 fn draw_curves<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     bands: &[Band],
@@ -362,16 +365,22 @@ fn draw_curves<DB: DrawingBackend>(
                 .map_err(e)?;
         }
         let label = format!("{} (n={})", b.label, b.runs);
-        chart
-            .draw_series(LineSeries::new(
-                b.points.iter().map(|p| (p.0, p.1)),
-                color.stroke_width(2),
-            ))
-            .map_err(e)?
-            .label(label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+        let style = color.stroke_width(2);
+        let line = b.points.iter().map(|p| (p.0, p.1));
+        // Past the palette's colours the curves repeat them with dashes, then dots, so that no
+        // two of up to 3 × 8 series look alike.
+        let dash = DASHES[(i / COLORS.len()) % DASHES.len()];
+        let drawn = match dash {
+            None => chart.draw_series(LineSeries::new(line, style)),
+            Some((on, off)) => chart.draw_series(DashedLineSeries::new(line, on, off, style)),
+        };
+        let series = drawn.map_err(e)?.label(label);
+        match dash {
+            None => series.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style)),
+            Some((on, off)) => series.legend(move |(x, y)| {
+                plotters::element::DashedPathElement::new(vec![(x, y), (x + 20, y)], on, off, style)
+            }),
+        };
     }
     chart
         .configure_series_labels()
@@ -714,6 +723,40 @@ mod tests {
         assert_eq!(dir_label(Path::new("a/top-b")), "top-b");
         assert_eq!(dir_label(Path::new("a/x-seed")), "x-seed");
         assert!(Spread::parse("sd").is_err());
+    }
+
+    #[test]
+    fn curves_past_the_palette_are_dashed_then_dotted() {
+        // 17 series: the 1st, 9th and 17th share the first colour and must differ in pattern.
+        let bands: Vec<Band> = (0..17)
+            .map(|i| Band {
+                label: format!("s{i}"),
+                runs: 1,
+                points: (0..50)
+                    .map(|k| (k as f64 * 10.0, i as f64 + k as f64, 0.0, 0.0))
+                    .collect(),
+            })
+            .collect();
+        ensure_font(Path::new("t.svg")).unwrap();
+        let mut svg = String::new();
+        draw_curves(
+            SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area(),
+            &bands,
+            "t",
+            "y",
+        )
+        .unwrap();
+        // Each line segment in the first colour is one SVG element naming that colour.
+        let c = COLORS[0];
+        let hex = format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
+        let first = svg.matches(&hex).count();
+        // A solid curve and its legend line are 2 elements; the dashed and dotted curves of 49
+        // segments over 490 units are many more.
+        assert!(first > 20, "{first} elements in {hex}");
+        // Every series has its legend entry.
+        for i in 0..17 {
+            assert!(svg.contains(&format!("\ns{i} (n=1)\n")), "legend of s{i}");
+        }
     }
 
     #[test]
