@@ -9,6 +9,10 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   step budget (the rule of scripts/summarize_table1.py), as "mean ± std (k seeds)";
 - Table 1's row "ZOAC (linear), n = 8, N = 10": seeds 0-4 and seeds 0-19 of
   docs/results/variants/zoac-linear-hopper-n8N10H16-seed<k>.csv;
+- the held-out seeds' table (seeds 5-9 and 10-14, section "Seeds 5–9: held out"): each cell from
+  docs/results/seeds5-9/ and docs/results/seeds10-14/ and, for "seeds 0–9" and "seeds 0–14", Table
+  1's seeds 0-4 (on Hopper ZOAC (linear), the 64-minibatch runs of that time,
+  docs/results/variants/zoac-linear-hopper-mb64-seed<k>.csv), "not run" where a seed has no rows;
 - Tables 2 and 4: every row scripts/summarize_robustness.py makes of docs/results/robustness/
   must appear in the section "Tables 2 and 4" as it is, and that section's table must have no
   other row of a task and method.
@@ -90,6 +94,41 @@ def check_table1(lines, root, errors):
         errors.append(f"Table 1, {VARIANT_LABEL}, hopper: the document says {got!r}, the CSVs give {want!r}")
 
 
+HELD_OUT_HEADER = "| method | InvertedDoublePendulum-v5 (1e6) | Hopper-v5 (2e6) | HalfCheetah-v5 (2e6) |"
+HELD_OUT_ROWS = [("ZOAC (linear)", "zoac-linear", range(5, 10)), ("ZOAC (linear)", "zoac-linear", range(0, 10)),
+                 ("ZOAC (linear)", "zoac-linear", range(10, 15)), ("ZOAC (linear)", "zoac-linear", range(0, 15)),
+                 ("ZOAC (neural)", "zoac-neural", range(5, 10)), ("ARS (linear)", "ars", range(5, 10)),
+                 ("ES (neural)", "es", range(5, 10))]
+
+
+def held_out_csv(root, m, t, k):
+    """The committed rows of seed k of method m on task t, as the held-out table takes them."""
+    if k < 5:
+        if (m, t) == ("zoac-linear", "hopper"):
+            return os.path.join(root, "variants", f"zoac-linear-hopper-mb64-seed{k}.csv")
+        return os.path.join(root, "table1", f"{m}-{t}-seed{k}.csv")
+    sub = "seeds5-9" if k < 10 else "seeds10-14"
+    return os.path.join(root, sub, f"{m}-{t}-seed{k}.csv")
+
+
+def check_held_out(lines, root, errors):
+    rows = {r[0]: r[1:] for r in table_after(lines, HELD_OUT_HEADER)}
+    for label, m, seeds in HELD_OUT_ROWS:
+        name = f"{label}, seeds {seeds[0]}–{seeds[-1]}"
+        if name not in rows:
+            errors.append(f"held-out table: no row {name!r}")
+            continue
+        for t, got in zip(TASKS, rows[name]):
+            files = [held_out_csv(root, m, t, k) for k in seeds]
+            if not all(os.path.isfile(f) for f in files):
+                want = "not run"   # (for all the seeds of the row)
+            else:
+                v = bests(files, BUDGET[t])
+                want = f"{statistics.mean(v):.2f} ± {statistics.stdev(v):.2f}"
+            if got != want:
+                errors.append(f"held-out table, {name}, {t}: the document says {got!r}, the CSVs give {want!r}")
+
+
 def check_robustness(lines, root, errors):
     try:
         start = next(i for i, l in enumerate(lines) if l.startswith("## Tables 2 and 4"))
@@ -120,12 +159,13 @@ def main():
     lines = open(md, encoding="utf-8").read().splitlines()
     errors = []
     check_table1(lines, root, errors)
+    check_held_out(lines, root, errors)
     check_robustness(lines, root, errors)
     for e in errors:
         print(e, file=sys.stderr)
     if errors:
         sys.exit(1)
-    print(f"{md}: Table 1 and Tables 2/4 equal what the committed data give")
+    print(f"{md}: Table 1, the held-out seeds' table and Tables 2/4 equal what the committed data give")
 
 
 if __name__ == "__main__":
