@@ -15,7 +15,9 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   docs/results/variants/zoac-linear-hopper-mb64-seed<k>.csv), "not run" where a seed has no rows;
 - Tables 2 and 4: every row scripts/summarize_robustness.py makes of docs/results/robustness/
   must appear in the section "Tables 2 and 4" as it is, and that section's table must have no
-  other row of a task and method.
+  other row of a task and method; and an output whose Table 1 run has its best evaluation past
+  the budget must come from that run made again to the budget (its header names
+  runs/table1-budget/), since `--best` takes the run's best policy.
 Prints each departure and exits 1 if there is one. Called by scripts/test.sh (./run test).
 Standard library only.
 """
@@ -151,6 +153,18 @@ def check_robustness(lines, root, errors):
     for row in documented:
         if row not in want:
             errors.append(f"Tables 2 and 4: the document's row {row!r} is not what the outputs give")
+    for out in sorted(glob.glob(os.path.join(root, "robustness", "*-seed*.txt"))):
+        name = os.path.basename(out)[:-4]
+        task = name.rsplit("-seed", 1)[0].rsplit("-", 1)[-1]
+        rows = os.path.join(root, "table1", name + ".csv")
+        if task not in BUDGET or not os.path.isfile(rows):
+            continue
+        if csv_best(rows) != csv_best(rows, BUDGET[task]):
+            with open(out, encoding="utf-8") as f:
+                header = f.readline()
+            if f"runs/table1-budget/{name} " not in header:
+                errors.append(f"{out}: the best policy of runs/table1/{name} is an evaluation past the "
+                              f"budget; measure it on the run made again to the budget (runs/table1-budget/)")
 
 
 def main():

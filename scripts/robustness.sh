@@ -4,6 +4,12 @@
 # parameter noise σ = 0.05), for every method and task of scripts/table1.sh. The paper lists
 # the average over the 5 policies; scripts/summarize_robustness.py makes that table.
 #
+# The policy is the best within the task's step budget (Table 1's rule). A run's last iteration
+# overshoots the budget, so its best evaluation (`policy_best.json`) can be past it; then the run
+# is first made again, from its own config.toml, to its last evaluation within the budget
+# (runs/table1-budget/<run>; the script checks that its evaluations equal the run's), and that
+# run's best policy is measured.
+#
 #   scripts/robustness.sh [METHODS] [TASKS] [SEEDS]   (output: runs/robustness/<run>.txt)
 # ZOAC_BIN: a prebuilt zoac binary.
 set -euo pipefail
@@ -13,12 +19,29 @@ TASKS="${2:-halfcheetah hopper idp}"
 SEEDS="${3:-0 1 2 3 4}"
 . scripts/zoac-bin.sh
 mkdir -p runs/robustness
+budget_for() { # task -> env steps (Table 1)
+  case "$1" in
+    idp) echo 1000000 ;;
+    hopper | halfcheetah) echo 2000000 ;;
+    ant) echo 20000000 ;;
+    *) echo "no step budget for task $1" >&2; return 1 ;;
+  esac
+}
 for t in $TASKS; do
   for m in $METHODS; do
     for s in $SEEDS; do
       run="runs/table1/$m-$t-seed$s"
       out="runs/robustness/$m-$t-seed$s.txt"
       if [ -s "$out" ]; then echo "skip $out (done)"; continue; fi
+      budget="$(budget_for "$t")"
+      steps="$(python3 scripts/summarize_runs.py --rerun-steps "$budget" "$run")"
+      if [ -n "$steps" ]; then
+        again="runs/table1-budget/$m-$t-seed$s"
+        echo "$run: its best evaluation is past $budget env steps; made again to $steps in $again"
+        train_run "$again" --config "$run/config.toml" --steps "$steps"
+        python3 scripts/summarize_runs.py --same-evals "$steps" "$run" "$again"
+        run="$again"
+      fi
       echo "== $run"
       if ! "$BIN" robustness "$run" --best > "$out.tmp"; then
         echo "robustness failed for $run (partial output in $out.tmp)" >&2

@@ -2,12 +2,21 @@
 """Best and final evaluation return of run directories, optionally within a step budget.
 
     python3 scripts/summarize_runs.py [--steps N] [--csv OUT_DIR] RUN_DIR...
+    python3 scripts/summarize_runs.py --rerun-steps N RUN_DIR
+    python3 scripts/summarize_runs.py --same-evals N RUN_A RUN_B
 
 For each run: the maximum evaluation return over its evaluations with env_steps <= N (all of
 them without --steps), and the last evaluated return. The evaluations are metrics.csv's rows
 with an eval_return and, last, the evaluation at the end of the run, which is in summary.json
 only. Prints a Markdown table; with --csv, copies each run's evaluations (iteration,
-env_steps, wall_time_s, eval_return) to OUT_DIR/<run>.csv. Standard library only.
+env_steps, wall_time_s, eval_return) to OUT_DIR/<run>.csv.
+
+--rerun-steps N: when the run's best evaluation is past N env steps (its policy_best.json is then
+not the best within the budget N), prints the env steps of its last evaluation within N: the
+same run made again with `--steps` that many stops there, so its best policy is the best within
+N; prints nothing otherwise. --same-evals N: exit 1 unless the two runs' evaluations within N env
+steps (iteration, env steps, return) are the same. Used by scripts/robustness.sh. Standard
+library only.
 """
 import csv, json, os, statistics, sys
 
@@ -62,7 +71,29 @@ def write_csv(path, rows):
         w.writerows(rows)
 
 
+def rerun_steps(d, limit):
+    """Env steps of run `d`'s last evaluation within `limit` if its best evaluation is past
+    `limit`, else None."""
+    every = eval_rows(d)[0]
+    within = eval_rows(d, limit)[0]
+    if not within or not every:
+        raise SystemExit(f"{d}: no evaluation within {limit:g} env steps")
+    if max(float(r[3]) for r in every) == max(float(r[3]) for r in within):
+        return None
+    return int(within[-1][1])
+
+
 def main(args):
+    if args[:1] == ["--rerun-steps"] and len(args) == 3:
+        steps = rerun_steps(args[2], float(args[1]))
+        if steps is not None:
+            print(steps)
+        return
+    if args[:1] == ["--same-evals"] and len(args) == 4:
+        key = lambda d: [(r[0], r[1], r[3]) for r in eval_rows(d, float(args[1]))[0]]
+        if key(args[2]) != key(args[3]):
+            sys.exit(f"{args[2]} and {args[3]}: their evaluations within {args[1]} env steps differ")
+        return
     limit = None
     if args[:1] == ["--steps"]:
         limit, args = float(args[1]), args[2:]
