@@ -13,6 +13,10 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   docs/results/seeds5-9/ and docs/results/seeds10-14/ and, for "seeds 0–9" and "seeds 0–14", Table
   1's seeds 0-4 (on Hopper ZOAC (linear), the 64-minibatch runs of that time,
   docs/results/variants/zoac-linear-hopper-mb64-seed<k>.csv), "not run" where a seed has no rows;
+- Fig. 4's, Fig. 5's and Fig. 7's tables: each cell from docs/results/fig4/, fig5/, fig7/ and,
+  for the rows that are Table 1 runs, docs/results/table1/ (per seed to one decimal, means of
+  the unrounded values; Fig. 5: the best and the last evaluation within 1e6 steps, the
+  bracketed figures of earlier sessions' runs, whose rows are not committed, left out);
 - Tables 2 and 4: every row scripts/summarize_robustness.py makes of docs/results/robustness/
   must appear in the section "Tables 2 and 4" as it is, and that section's table must have no
   other row of a task and method; and an output whose Table 1 run has its best evaluation past
@@ -54,7 +58,8 @@ def table_after(lines, header):
     for line in lines[i + 2:]:
         if not line.startswith("|"):
             break
-        rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+        # Cells split at the pipes that are not escaped ("\\|" is a pipe inside a cell).
+        rows.append([c.strip() for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])])
     return rows
 
 
@@ -131,6 +136,76 @@ def check_held_out(lines, root, errors):
                 errors.append(f"held-out table, {name}, {t}: the document says {got!r}, the CSVs give {want!r}")
 
 
+def one(x):
+    return f"{x:.1f}"
+
+
+def last_within(path, limit):
+    import csv
+    with open(path) as f:
+        vals = [float(r["eval_return"]) for r in csv.DictReader(f)
+                if r.get("eval_return") and int(r["env_steps"]) <= limit]
+    return vals[-1]
+
+
+def check_cells(lines, header, want, what, errors, first_number=()):
+    """Compares the table under `header` with `want` (row label -> expected cells). Columns in
+    `first_number` are compared by the text before the first " (" only."""
+    rows = {r[0]: r[1:] for r in table_after(lines, header)}
+    for label, cells in want.items():
+        if label not in rows:
+            errors.append(f"{what}: no row {label!r}")
+            continue
+        for col, (got, exp) in enumerate(zip(rows[label], cells)):
+            if col in first_number:
+                got = got.split(" (")[0]
+            if got != exp:
+                errors.append(f"{what}, {label!r}, column {col + 2}: the document says {got!r}, "
+                              f"the CSVs give {exp!r}")
+
+
+def check_figures(lines, root, errors):
+    def seeds(files, limit):
+        v = bests(files, limit)
+        return v, statistics.mean(v)
+
+    # Fig. 4
+    want = {}
+    for label, stem in [("5", "fig4/N5"), ("10", "fig4/N10"), ("20 (Table 3)", "fig4/N20"),
+                        ("50", "fig4/N50"),
+                        ("ARS (Table 1, evaluated every iteration)", "table1/ars-halfcheetah")]:
+        v, m = seeds([os.path.join(root, f"{stem}-seed{k}.csv") for k in (0, 1)], BUDGET["halfcheetah"])
+        want[label] = [one(v[0]), one(v[1]), one(m)]
+    check_cells(lines, "| N | seed 0 | seed 1 | mean |", want, "Fig. 4", errors)
+    # Fig. 5
+    want = {}
+    for label, stem in [("ZOAC (linear), full", "zoac-linear-hopper"), ("no critic (V ≡ 0)", "no-critic"),
+                        ("no observation normalization", "no-obs-norm"),
+                        ("no GAE (λ = 1 inside a segment)", "no-gae"),
+                        ("top-b sifting, the 32 of 64 segments with the highest Â (the paper's)", "top-b"),
+                        ("top-b sifting, the 32 with the largest \\|Â\\|", "top-b-magnitude"),
+                        ("extra action noise (σ_a = 0.1)", "action-noise"),
+                        ("ZOAC (neural, MLP(64, 64) + LayerNorm), full", "zoac-neural-hopper"),
+                        ("neural without LayerNorm", "neural-no-layer-norm")]:
+        f = os.path.join(root, "fig5", f"{stem}-seed0.csv")
+        want[label] = [one(bests([f], 1_000_000)[0]), one(last_within(f, 1_000_000))]
+    check_cells(lines, "| variant | best eval return ≤ 1e6 steps (64; 4 minibatches) | last eval return |",
+                want, "Fig. 5", errors, first_number=(0,))
+    # Fig. 7
+    want = {}
+    for label, stem in [("Toeplitz (22 / 13)", "fig7/toeplitz"), ("matrix (102 / 33; Table 1)", "table1/zoac-linear"),
+                        ("MLP(64, 64) (5702 / 5123; Table 1)", "table1/zoac-neural"),
+                        ("MLP(128, 128) (19 590 / 18 435)", "fig7/mlp128"),
+                        ("4-bit quantized MLP(64, 64) (5702 / 5123)", "fig7/quantized4")]:
+        cells = []
+        for task, ks in (("halfcheetah", range(4)), ("hopper", range(3))):
+            v, m = seeds([os.path.join(root, f"{stem}-{task}-seed{k}.csv") for k in ks], BUDGET[task])
+            cells += [", ".join(map(one, v)), one(m)]
+        want[label] = cells
+    check_cells(lines, "| policy (parameters) | HalfCheetah-v5, seeds 0–3 | mean | Hopper-v5, seeds 0–2 | mean |",
+                want, "Fig. 7", errors)
+
+
 def check_robustness(lines, root, errors):
     try:
         start = next(i for i, l in enumerate(lines) if l.startswith("## Tables 2 and 4"))
@@ -174,12 +249,14 @@ def main():
     errors = []
     check_table1(lines, root, errors)
     check_held_out(lines, root, errors)
+    check_figures(lines, root, errors)
     check_robustness(lines, root, errors)
     for e in errors:
         print(e, file=sys.stderr)
     if errors:
         sys.exit(1)
-    print(f"{md}: Table 1, the held-out seeds' table and Tables 2/4 equal what the committed data give")
+    print(f"{md}: Table 1, the held-out seeds' table, Tables 2/4 and the tables of Figs. 4, 5 and 7 "
+          "equal what the committed data give")
 
 
 if __name__ == "__main__":
