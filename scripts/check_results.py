@@ -17,6 +17,7 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   for the rows that are Table 1 runs, docs/results/table1/ (per seed to one decimal, means of
   the unrounded values; Fig. 5: the best and the last evaluation within 1e6 steps, the
   bracketed figures of earlier sessions' runs, whose rows are not committed, left out);
+- Fig. 6's table: the rows scripts/summarize_fig6.py makes of docs/results/fig6/, in order;
 - Tables 2 and 4: every row scripts/summarize_robustness.py makes of docs/results/robustness/
   must appear in the section "Tables 2 and 4" as it is, and that section's table must have no
   other row of a task and method; and an output whose Table 1 run has its best evaluation past
@@ -33,6 +34,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from summarize_runs import csv_best, mean_std_cell  # noqa: E402
+import summarize_fig6  # noqa: E402
 import summarize_robustness  # noqa: E402
 
 TASKS = ["idp", "hopper", "halfcheetah", "ant"]
@@ -202,6 +204,14 @@ def check_figures(lines, root, errors):
             v, m = seeds([os.path.join(root, f"{stem}-{task}-seed{k}.csv") for k in ks], BUDGET[task])
             cells += [", ".join(map(one, v)), one(m)]
         want[label] = cells
+    # Fig. 6
+    header = "| task | policy | seeds | bias at 10 % | at 50 % | at 100 % | evaluations < 0 | relative, 2nd half |"
+    documented = ["| " + " | ".join(r) + " |" for r in table_after(lines, header)]
+    made = summarize_fig6.table_rows(os.path.join(root, "fig6"))
+    if documented != made:
+        errors.append("Fig. 6: the document's rows\n  " + "\n  ".join(documented) +
+                      "\nare not what scripts/summarize_fig6.py makes of docs/results/fig6/:\n  " +
+                      "\n  ".join(made))
     check_cells(lines, "| policy (parameters) | HalfCheetah-v5, seeds 0–3 | mean | Hopper-v5, seeds 0–2 | mean |",
                 want, "Fig. 7", errors)
 
@@ -255,7 +265,7 @@ def main():
         print(e, file=sys.stderr)
     if errors:
         sys.exit(1)
-    print(f"{md}: Table 1, the held-out seeds' table, Tables 2/4 and the tables of Figs. 4, 5 and 7 "
+    print(f"{md}: Table 1, the held-out seeds' table, Tables 2/4 and the tables of Figs. 4-7 "
           "equal what the committed data give")
 
 
