@@ -26,6 +26,7 @@ Recomputes, from the files committed under docs/results/, and compares with the 
 Prints each departure and exits 1 if there is one. Called by scripts/test.sh (./run test).
 Standard library only.
 """
+import csv
 import glob
 import os
 import re
@@ -143,7 +144,7 @@ def one(x):
 
 
 def last_within(path, limit):
-    import csv
+    """The last eval_return of a committed CSV at env_steps <= `limit`."""
     with open(path) as f:
         vals = [float(r["eval_return"]) for r in csv.DictReader(f)
                 if r.get("eval_return") and int(r["env_steps"]) <= limit]
