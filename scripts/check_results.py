@@ -7,6 +7,8 @@ Recomputes, from the files committed under docs/results/, and compares with the 
 - Table 1: every cell of the rows ZOAC (linear), ZOAC (neural), ARS (linear), ES (neural), from
   docs/results/table1/<method>-<task>-seed<k>.csv, each seed's best evaluation within the task's
   step budget (the rule of scripts/summarize_table1.py), as "mean ± std (k seeds)";
+- the "At a glance" table: its ZOAC (linear) rows quote Table 1's cells of the first three tasks
+  ("mean ± std (seeds 0–4)");
 - Table 1's row "ZOAC (linear), n = 8, N = 10": seeds 0-4 and seeds 0-19 of
   docs/results/variants/zoac-linear-hopper-n8N10H16-seed<k>.csv;
 - the held-out seeds' table (seeds 5-9 and 10-14, section "Seeds 5–9: held out"): each cell from
@@ -87,6 +89,15 @@ def check_table1(lines, root, errors):
             want = mean_std_cell(bests(files, BUDGET[t]))
             if got != want:
                 errors.append(f"Table 1, {label}, {t}: the document says {got!r}, the CSVs give {want!r}")
+    glance = {"idp": "InvertedDoublePendulum ≥ 9300", "hopper": "Hopper ≥ 3300", "halfcheetah": "HalfCheetah ≥ 5100"}
+    at_a_glance = table_after(lines, "| bar (issue #6) | measured | met |")
+    for t, bar in glance.items():
+        files = sorted(glob.glob(os.path.join(root, "table1", f"zoac-linear-{t}-seed*.csv")), key=seed_of)
+        v = bests(files, BUDGET[t])
+        quote = f"{statistics.mean(v):.2f} ± {statistics.stdev(v):.2f} (seeds 0–{len(v) - 1})"
+        row = next((r for r in at_a_glance if bar in r[0]), None)
+        if row is None or quote not in row[1]:
+            errors.append(f"At a glance, {bar}: does not quote Table 1's {quote!r}")
     if VARIANT_LABEL not in rows:
         errors.append(f"Table 1: no row {VARIANT_LABEL!r}")
         return
