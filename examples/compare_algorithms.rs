@@ -18,7 +18,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let steps: u64 = args.next().map_or(Ok(300_000), |s| s.parse())?;
     let seeds: u64 = args.next().map_or(Ok(3), |s| s.parse())?;
-    // The same exploration scale for all three; the rest at each method's defaults.
+    // The same exploration scale for all three; ZOAC with N = 50, H = 8 and ARS without the
+    // survival-bonus shift (this task has none); the rest at each method's defaults.
     let algorithms = [
         Algorithm::Zoac(ZoacConfig { sigma: 0.5, rollout_len: 50, segments: 8, ..ZoacConfig::default() }),
         Algorithm::Es(EsConfig { sigma: 0.5, ..EsConfig::default() }),

@@ -16,7 +16,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let probe = factory.make()?;
     // ANCHOR: net
     // (64, 64) tanh with LayerNorm; every weight matrix and bias vector is rounded to
-    // 2^(bits−1) − 1 levels each side of 0 (one scale per tensor) whenever the net acts.
+    // 2^(bits−1) − 1 levels each side of 0 (one scale per tensor) whenever its parameters are
+    // set; it acts with the rounded copy.
     let net_config = QuantizedMlpConfig { hidden: vec![64, 64], bits, ..QuantizedMlpConfig::default() };
     let mut rng = rng_for(seed, Stream::PolicyInit, 0, 0, 0);
     let net = QuantizedMlp::new(probe.obs_dim(), probe.act_dim(), &probe.action_space(), &net_config, &mut rng)?;

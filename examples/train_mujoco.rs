@@ -1,7 +1,9 @@
 //! Train ZOAC with a linear policy on a Gymnasium v5 MuJoCo task with the paper's settings.
 //!
 //! `cargo run --release --example train_mujoco -- [Env-id] [steps] [seed]` (default Hopper-v5,
-//! 2e6 steps). The `zoac train` command does the same with run directories and plots.
+//! 2e6 steps). The `zoac train` command runs the `configs/` versions, with run directories and
+//! plots; they depart from Table 3 where docs/results.md explains why (the critic's minibatches,
+//! HalfCheetah's restarted episodes).
 use zoac::core::mlp_critic::MlpCriticConfig;
 use zoac::core::{Algorithm, Control, IterReport, RunLimits, TrainConfig, Trainer, ZoacConfig};
 
