@@ -15,6 +15,8 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   docs/results/seeds5-9/ and docs/results/seeds10-14/ and, for "seeds 0–9" and "seeds 0–14", Table
   1's seeds 0-4 (on Hopper ZOAC (linear), the 64-minibatch runs of that time,
   docs/results/variants/zoac-linear-hopper-mb64-seed<k>.csv), "not run" where a seed has no rows;
+- the table of "How often five of our seeds meet the bars": each row's seeds, mean ± std, sets of
+  5 reaching the bar and bootstrap interval, from the rows it lists (scripts/seed_subsets.py);
 - Fig. 4's, Fig. 5's and Fig. 7's tables: each cell from docs/results/fig4/, fig5/, fig7/ and,
   for the rows that are Table 1 runs, docs/results/table1/ (per seed to one decimal, means of
   the unrounded values; Fig. 5: the best and the last evaluation within 1e6 steps, the
@@ -37,6 +39,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from summarize_runs import csv_best, mean_std_cell  # noqa: E402
+import seed_subsets  # noqa: E402
 import summarize_fig6  # noqa: E402
 import summarize_robustness  # noqa: E402
 
@@ -148,6 +151,29 @@ def check_held_out(lines, root, errors):
                 want = f"{statistics.mean(v):.2f} ± {statistics.stdev(v):.2f}"
             if got != want:
                 errors.append(f"held-out table, {name}, {t}: the document says {got!r}, the CSVs give {want!r}")
+
+
+def check_seed_subsets(lines, root, errors):
+    def files(*parts):
+        return [os.path.join(root, sub, f"{stem}-seed{k}.csv") for sub, stem, ks in parts for k in ks]
+
+    rows = [("Hopper-v5 (bar 3300)", 3300, "hopper",
+             files(("table1", "zoac-linear-hopper", range(5)), ("variants", "zoac-linear-hopper-L20", range(5, 15)),
+                   ("seeds15-19", "zoac-linear-hopper", range(15, 20)))),
+            ("Hopper-v5, n = 8, N = 10 (eighteenth session)", 3300, "hopper",
+             files(("variants", "zoac-linear-hopper-n8N10H16", range(20)))),
+            ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah",
+             files(("table1", "zoac-linear-halfcheetah", range(5)), ("seeds5-9", "zoac-linear-halfcheetah", range(5, 10)),
+                   ("seeds10-14", "zoac-linear-halfcheetah", range(10, 15))))]
+    want = {}
+    for label, bar, task, fs in rows:
+        r = seed_subsets.subsets(bests(fs, BUDGET[task]), 5, bar, 20000)
+        thousands = lambda x: f"{x:,}".replace(",", " ")
+        want[label] = [f"0–{r['n'] - 1}", f"{r['mean']:.2f} ± {r['std']:.2f}",
+                       f"{thousands(r['hit'])} of {thousands(r['sets'])} ({100 * r['hit'] / r['sets']:.1f} %)",
+                       f"[{r['lo']:.2f}, {r['hi']:.2f}]"]
+    check_cells(lines, "| task | seeds | mean ± std | sets of 5 with mean ≥ bar | bootstrap 95 % interval of the mean "
+                "| paper (5 seeds) |", want, "How often five seeds meet the bars", errors)
 
 
 def one(x):
@@ -271,13 +297,14 @@ def main():
     errors = []
     check_table1(lines, root, errors)
     check_held_out(lines, root, errors)
+    check_seed_subsets(lines, root, errors)
     check_figures(lines, root, errors)
     check_robustness(lines, root, errors)
     for e in errors:
         print(e, file=sys.stderr)
     if errors:
         sys.exit(1)
-    print(f"{md}: Table 1, the held-out seeds' table, Tables 2/4 and the tables of Figs. 4-7 "
+    print(f"{md}: Table 1, At a glance, the held-out seeds' and seed-subset tables, Tables 2/4 and Figs. 4-7 "
           "equal what the committed data give")
 
 

@@ -27,6 +27,26 @@ def best(path, limit=None):
     return v
 
 
+def subsets(vals, k, bar, resamples):
+    """Over the runs' best returns `vals`: their mean and std, how many of the sets of k have a
+    mean >= bar (hit of sets), and with resamples > 0 the percentile bootstrap (fixed seed 0,
+    resampling the sorted values) of the mean: its 95 % interval (lo, hi) and how many resampled means reach the bar (above)."""
+    n = len(vals)
+    if n < max(k, 2):
+        raise SystemExit(f"need at least {max(k, 2)} runs, got {n}")
+    means = [sum(c) / k for c in itertools.combinations(vals, k)]
+    r = {"n": n, "mean": statistics.mean(vals), "std": statistics.stdev(vals),
+         "hit": sum(m >= bar for m in means), "sets": len(means)}
+    if resamples > 0:
+        # Resampled from the sorted values, so the interval does not depend on the order in
+        # which the runs are listed.
+        rng, pool = random.Random(0), sorted(vals)
+        boot = sorted(statistics.mean(rng.choices(pool, k=n)) for _ in range(resamples))
+        r["lo"], r["hi"] = boot[int(0.025 * resamples)], boot[int(0.975 * resamples) - 1]
+        r["above"] = sum(m >= bar for m in boot)
+    return r
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--k", type=int, default=5)
@@ -40,21 +60,12 @@ def main():
     vals = [best(p, a.steps) for p in a.csvs]
     for p, v in zip(a.csvs, vals):
         print(f"{os.path.basename(p)}: {v:.2f}")
-    n = len(vals)
-    if n < max(a.k, 2):
-        raise SystemExit(f"need at least {max(a.k, 2)} runs, got {n}")
-    means = [sum(c) / a.k for c in itertools.combinations(vals, a.k)]
-    hit = sum(m >= a.bar for m in means)
-    print(f"{n} runs: mean {statistics.mean(vals):.2f} ± {statistics.stdev(vals):.2f}; "
-          f"{hit} of {len(means)} sets of {a.k} seeds ({100 * hit / len(means):.1f} %) have a mean ≥ {a.bar:g}")
+    r = subsets(vals, a.k, a.bar, a.resamples)
+    print(f"{r['n']} runs: mean {r['mean']:.2f} ± {r['std']:.2f}; "
+          f"{r['hit']} of {r['sets']} sets of {a.k} seeds ({100 * r['hit'] / r['sets']:.1f} %) have a mean ≥ {a.bar:g}")
     if a.resamples > 0:
-        rng = random.Random(0)
-        boot = sorted(statistics.mean(rng.choices(vals, k=n)) for _ in range(a.resamples))
-        lo, hi = boot[int(0.025 * a.resamples)], boot[int(0.975 * a.resamples) - 1]
-        above = sum(m >= a.bar for m in boot)
-        print(f"bootstrap of the mean over the {n} runs ({a.resamples} resamples): 95 % interval "
-              f"[{lo:.2f}, {hi:.2f}]; {100 * above / a.resamples:.1f} % of the resampled means ≥ {a.bar:g}")
-
+        print(f"bootstrap of the mean over the {r['n']} runs ({a.resamples} resamples): 95 % interval "
+              f"[{r['lo']:.2f}, {r['hi']:.2f}]; {100 * r['above'] / a.resamples:.1f} % of the resampled means ≥ {a.bar:g}")
 
 if __name__ == "__main__":
     main()
