@@ -30,7 +30,6 @@ Recomputes, from the files committed under docs/results/, and compares with the 
 Prints each departure and exits 1 if there is one. Called by scripts/test.sh (./run test).
 Standard library only.
 """
-import csv
 import glob
 import os
 import re
@@ -38,16 +37,13 @@ import statistics
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from summarize_runs import csv_best, mean_std_cell  # noqa: E402
+from summarize_runs import BUDGET, METHODS, csv_best, csv_returns, mean_std_cell  # noqa: E402
 import seed_subsets  # noqa: E402
 import summarize_fig6  # noqa: E402
 import summarize_robustness  # noqa: E402
 
 TASKS = ["idp", "hopper", "halfcheetah", "ant"]
 TASK_HEADER = "| method | InvertedDoublePendulum-v5 (1e6) | Hopper-v5 (2e6) | HalfCheetah-v5 (2e6) | Ant-v5 (2e7) |"
-BUDGET = {"idp": 1_000_000, "hopper": 2_000_000, "halfcheetah": 2_000_000, "ant": 20_000_000}
-METHODS = [("zoac-linear", "ZOAC (linear)"), ("zoac-neural", "ZOAC (neural)"),
-           ("ars", "ARS (linear)"), ("es", "ES (neural)")]
 VARIANT_LABEL = "ZOAC (linear), n = 8, N = 10"
 
 
@@ -83,20 +79,21 @@ def bests(files, limit):
 
 def check_table1(lines, root, errors):
     rows = {r[0]: r[1:] for r in table_after(lines, TASK_HEADER)}
+    best = {(m, t): bests(sorted(glob.glob(os.path.join(root, "table1", f"{m}-{t}-seed*.csv")), key=seed_of),
+                          BUDGET[t])
+            for m, _ in METHODS for t in TASKS}
     for m, label in METHODS:
         if label not in rows:
             errors.append(f"Table 1: no row {label!r}")
             continue
         for t, got in zip(TASKS, rows[label]):
-            files = sorted(glob.glob(os.path.join(root, "table1", f"{m}-{t}-seed*.csv")), key=seed_of)
-            want = mean_std_cell(bests(files, BUDGET[t]))
+            want = mean_std_cell(best[(m, t)])
             if got != want:
                 errors.append(f"Table 1, {label}, {t}: the document says {got!r}, the CSVs give {want!r}")
     glance = {"idp": "InvertedDoublePendulum ≥ 9300", "hopper": "Hopper ≥ 3300", "halfcheetah": "HalfCheetah ≥ 5100"}
     at_a_glance = table_after(lines, "| bar (issue #6) | measured | met |")
     for t, bar in glance.items():
-        files = sorted(glob.glob(os.path.join(root, "table1", f"zoac-linear-{t}-seed*.csv")), key=seed_of)
-        v = bests(files, BUDGET[t])
+        v = best[("zoac-linear", t)]
         quote = f"{statistics.mean(v):.2f} ± {statistics.stdev(v):.2f} (seeds 0–{len(v) - 1})"
         row = next((r for r in at_a_glance if bar in r[0]), None)
         if row is None or quote not in row[1]:
@@ -165,10 +162,12 @@ def check_seed_subsets(lines, root, errors):
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah",
              files(("table1", "zoac-linear-halfcheetah", range(5)), ("seeds5-9", "zoac-linear-halfcheetah", range(5, 10)),
                    ("seeds10-14", "zoac-linear-halfcheetah", range(10, 15))))]
+    def thousands(x):
+        return f"{x:,}".replace(",", " ")
+
     want = {}
     for label, bar, task, fs in rows:
         r = seed_subsets.subsets(bests(fs, BUDGET[task]), 5, bar, 20000)
-        thousands = lambda x: f"{x:,}".replace(",", " ")
         want[label] = [f"0–{r['n'] - 1}", f"{r['mean']:.2f} ± {r['std']:.2f}",
                        f"{thousands(r['hit'])} of {thousands(r['sets'])} ({100 * r['hit'] / r['sets']:.1f} %)",
                        f"[{r['lo']:.2f}, {r['hi']:.2f}]"]
@@ -178,14 +177,6 @@ def check_seed_subsets(lines, root, errors):
 
 def one(x):
     return f"{x:.1f}"
-
-
-def last_within(path, limit):
-    """The last eval_return of a committed CSV at env_steps <= `limit`."""
-    with open(path) as f:
-        vals = [float(r["eval_return"]) for r in csv.DictReader(f)
-                if r.get("eval_return") and int(r["env_steps"]) <= limit]
-    return vals[-1]
 
 
 def check_cells(lines, header, want, what, errors, first_number=()):
@@ -228,9 +219,18 @@ def check_figures(lines, root, errors):
                         ("ZOAC (neural, MLP(64, 64) + LayerNorm), full", "zoac-neural-hopper"),
                         ("neural without LayerNorm", "neural-no-layer-norm")]:
         f = os.path.join(root, "fig5", f"{stem}-seed0.csv")
-        want[label] = [one(bests([f], 1_000_000)[0]), one(last_within(f, 1_000_000))]
+        within = csv_returns(f, 1_000_000)
+        want[label] = [one(max(within)), one(within[-1])]
     check_cells(lines, "| variant | best eval return ≤ 1e6 steps (64; 4 minibatches) | last eval return |",
                 want, "Fig. 5", errors, first_number=(0,))
+    # Fig. 6
+    header = "| task | policy | seeds | bias at 10 % | at 50 % | at 100 % | evaluations < 0 | relative, 2nd half |"
+    documented = ["| " + " | ".join(r) + " |" for r in table_after(lines, header)]
+    made = summarize_fig6.table_rows(os.path.join(root, "fig6"))
+    if documented != made:
+        errors.append("Fig. 6: the document's rows\n  " + "\n  ".join(documented) +
+                      "\nare not what scripts/summarize_fig6.py makes of docs/results/fig6/:\n  " +
+                      "\n  ".join(made))
     # Fig. 7
     want = {}
     for label, stem in [("Toeplitz (22 / 13)", "fig7/toeplitz"), ("matrix (102 / 33; Table 1)", "table1/zoac-linear"),
@@ -242,14 +242,6 @@ def check_figures(lines, root, errors):
             v, m = seeds([os.path.join(root, f"{stem}-{task}-seed{k}.csv") for k in ks], BUDGET[task])
             cells += [", ".join(map(one, v)), one(m)]
         want[label] = cells
-    # Fig. 6
-    header = "| task | policy | seeds | bias at 10 % | at 50 % | at 100 % | evaluations < 0 | relative, 2nd half |"
-    documented = ["| " + " | ".join(r) + " |" for r in table_after(lines, header)]
-    made = summarize_fig6.table_rows(os.path.join(root, "fig6"))
-    if documented != made:
-        errors.append("Fig. 6: the document's rows\n  " + "\n  ".join(documented) +
-                      "\nare not what scripts/summarize_fig6.py makes of docs/results/fig6/:\n  " +
-                      "\n  ".join(made))
     check_cells(lines, "| policy (parameters) | HalfCheetah-v5, seeds 0–3 | mean | Hopper-v5, seeds 0–2 | mean |",
                 want, "Fig. 7", errors)
 

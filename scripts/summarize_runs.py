@@ -46,12 +46,23 @@ def eval_rows(d, limit=None):
     return rows, steps
 
 
-def csv_best(path, limit=None):
-    """The largest eval_return of a committed evaluation CSV (as write_csv writes them), over the
-    rows at env_steps <= `limit` if given; None if there is none."""
+# Table 1's step budgets (env steps) and methods, shared by the scripts that summarize or check it.
+BUDGET = {"idp": 1_000_000, "hopper": 2_000_000, "halfcheetah": 2_000_000, "ant": 20_000_000}
+METHODS = [("zoac-linear", "ZOAC (linear)"), ("zoac-neural", "ZOAC (neural)"),
+           ("ars", "ARS (linear)"), ("es", "ES (neural)")]
+
+
+def csv_returns(path, limit=None):
+    """The eval_return values, in order, of a committed evaluation CSV (as write_csv writes
+    them), over the rows at env_steps <= `limit` if given."""
     with open(path) as f:
-        vals = [float(r["eval_return"]) for r in csv.DictReader(f)
+        return [float(r["eval_return"]) for r in csv.DictReader(f)
                 if r.get("eval_return") and (limit is None or int(r["env_steps"]) <= limit)]
+
+
+def csv_best(path, limit=None):
+    """The largest of csv_returns(path, limit); None if there is none."""
+    vals = csv_returns(path, limit)
     return max(vals) if vals else None
 
 

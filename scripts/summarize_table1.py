@@ -14,16 +14,13 @@ skipped. Standard library only.
 """
 import json, os, sys
 
-from summarize_runs import eval_rows, mean_std_cell, write_csv
+from summarize_runs import BUDGET, METHODS, eval_rows, mean_std_cell, write_csv
 
 runs = sys.argv[1] if len(sys.argv) > 1 else "runs/table1"
 out = sys.argv[2] if len(sys.argv) > 2 else "docs/results/table1"
 os.makedirs(out, exist_ok=True)
 TASKS = [("idp", "InvertedDoublePendulum-v5 (1e6)"), ("hopper", "Hopper-v5 (2e6)"),
          ("halfcheetah", "HalfCheetah-v5 (2e6)"), ("ant", "Ant-v5 (2e7)")]
-BUDGET = {"idp": 1e6, "hopper": 2e6, "halfcheetah": 2e6, "ant": 2e7}   # env steps
-METHODS = [("zoac-linear", "ZOAC (linear)"), ("zoac-neural", "ZOAC (neural)"),
-           ("ars", "ARS (linear)"), ("es", "ES (neural)")]
 best = {}
 for name in sorted(os.listdir(runs)):
     d = os.path.join(runs, name)
