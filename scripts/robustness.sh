@@ -19,13 +19,9 @@ TASKS="${2:-halfcheetah hopper idp}"
 SEEDS="${3:-0 1 2 3 4}"
 . scripts/zoac-bin.sh
 mkdir -p runs/robustness
-budget_for() { # task -> env steps (Table 1)
-  case "$1" in
-    idp) echo 1000000 ;;
-    hopper | halfcheetah) echo 2000000 ;;
-    ant) echo 20000000 ;;
-    *) echo "no step budget for task $1" >&2; return 1 ;;
-  esac
+budget_for() { # task -> env steps (Table 1's budgets, BUDGET in scripts/summarize_runs.py)
+  python3 -c "import sys; sys.path.insert(0, 'scripts'); from summarize_runs import BUDGET; print(BUDGET[sys.argv[1]])" "$1" \
+    || { echo "no step budget for task $1" >&2; return 1; }
 }
 for t in $TASKS; do
   for m in $METHODS; do
