@@ -274,9 +274,16 @@ def check_robustness(lines, root, errors):
         rows = os.path.join(root, "table1", name + ".csv")
         if task not in BUDGET or not os.path.isfile(rows):
             continue
+        with open(out, encoding="utf-8") as f:
+            header = f.readline()
+        # Outputs of policies that record where they come from say it in the header.
+        origin = re.search(r"policy of iteration [0-9]+, ([0-9]+) env steps", header)
+        if origin:
+            if int(origin.group(1)) > BUDGET[task]:
+                errors.append(f"{out}: its policy comes from {origin.group(1)} env steps, past the "
+                              f"budget of {BUDGET[task]:g}")
+            continue
         if csv_best(rows) != csv_best(rows, BUDGET[task]):
-            with open(out, encoding="utf-8") as f:
-                header = f.readline()
             if f"runs/table1-budget/{name} " not in header:
                 errors.append(f"{out}: the best policy of runs/table1/{name} is an evaluation past the "
                               f"budget; measure it on the run made again to the budget (runs/table1-budget/)")

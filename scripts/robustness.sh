@@ -4,9 +4,11 @@
 # parameter noise σ = 0.05), for every method and task of scripts/table1.sh. The paper lists
 # the average over the 5 policies; scripts/summarize_robustness.py makes that table.
 #
-# The policy is the best within the task's step budget (Table 1's rule). A run's last iteration
-# overshoots the budget, so its best evaluation (`policy_best.json`) can be past it; then the run
-# is first made again, from its own config.toml, to its last evaluation within the budget
+# The policy is the best within the task's step budget (Table 1's rule). Since the twenty-third
+# session zoac keeps `policy_best.json` within `--steps` and records its env steps there, so a
+# run of the budget's length is measured as it is. In runs made before, the last iteration
+# overshoots the budget and the best evaluation can be past it; then the run is first made
+# again, from its own config.toml, to its last evaluation within the budget
 # (runs/table1-budget/<run>; the script checks that its evaluations equal the run's), and that
 # run's best policy is measured.
 #

@@ -11,8 +11,10 @@ with an eval_return and, last, the evaluation at the end of the run, which is in
 only. Prints a Markdown table; with --csv, copies each run's evaluations (iteration,
 env_steps, wall_time_s, eval_return) to OUT_DIR/<run>.csv.
 
---rerun-steps N: when the run's best evaluation is past N env steps (its policy_best.json is then
-not the best within the budget N), prints the env steps of its last evaluation within N: the
+--rerun-steps N: when the run's best policy is an evaluation past N env steps (policy_best.json
+says so where it records its env steps, as since the twenty-third session, where zoac keeps the
+best within `--steps`; for older runs, when the best evaluation is past N), so it is not the
+best within the budget N, prints the env steps of its last evaluation within N: the
 same run made again with `--steps` that many stops there, so its best policy is the best within
 N; prints nothing otherwise. --same-evals N: exit 1 unless the two runs' evaluations within N env
 steps (iteration, env steps, return) are the same. Used by scripts/robustness.sh. Standard
@@ -82,9 +84,23 @@ def write_csv(path, rows):
         w.writerows(rows)
 
 
+def best_origin_steps(d):
+    """Env steps of the evaluation run `d`'s policy_best.json comes from (its "origin"), or
+    None for a policy saved before zoac recorded it."""
+    path = os.path.join(d, "policy_best.json")
+    if not os.path.isfile(path):
+        return None
+    origin = json.load(open(path, encoding="utf-8")).get("origin")
+    return None if origin is None else int(origin["env_steps"])
+
+
 def rerun_steps(d, limit):
-    """Env steps of run `d`'s last evaluation within `limit` if its best evaluation is past
-    `limit`, else None."""
+    """Env steps of run `d`'s last evaluation within `limit` if its best policy is an
+    evaluation past `limit`, else None. A policy_best.json that records its env steps says so
+    itself; for older ones, the best of all evaluations is compared with the best within."""
+    origin = best_origin_steps(d)
+    if origin is not None and origin <= limit:
+        return None
     every = eval_rows(d)[0]
     within = eval_rows(d, limit)[0]
     if not within or not every:

@@ -150,6 +150,12 @@ fn which(best: bool) -> &'static str {
     if best { "best" } else { "final" }
 }
 
+/// Where the policy comes from in its run, as `" of iteration …"`, or nothing when the record
+/// does not say (policies saved before it was recorded).
+fn origin(saved: &SavedPolicy) -> String {
+    saved.origin.map(|o| format!(" of {o}")).unwrap_or_default()
+}
+
 /// `zoac eval RUN`: `episodes` (default: the run's `eval_episodes`) deterministic episodes from
 /// the engine's evaluation seeds, so the mean equals the run's `final_eval_return` for the final
 /// policy with the default count.
@@ -170,9 +176,10 @@ pub fn eval(dir: &Path, episodes: Option<usize>, best: bool) -> Result<()> {
     let min = rets.iter().copied().fold(f64::INFINITY, f64::min);
     let max = rets.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     println!(
-        "{} ({} policy, {}): {k} episodes, mean return {m:.4}, std {s:.4}, min {min:.4}, max {max:.4}",
+        "{} ({} policy{}, {}): {k} episodes, mean return {m:.4}, std {s:.4}, min {min:.4}, max {max:.4}",
         dir.display(),
         which(best),
+        origin(&run.saved),
         run.cfg.env
     );
     Ok(())
@@ -221,9 +228,10 @@ pub fn robustness(
     }
     let clean = rows.first().map_or(0.0, |r| (r.1).0);
     println!(
-        "robustness of {} ({} policy, {} {} on {}), {trajectories} trajectories per condition",
+        "robustness of {} ({} policy{}, {} {} on {}), {trajectories} trajectories per condition",
         dir.display(),
         which(best),
+        origin(&run.saved),
         run.cfg.policy.kind(),
         run.cfg.train.algorithm.name(),
         run.cfg.env

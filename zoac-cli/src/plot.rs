@@ -788,6 +788,8 @@ mod tests {
             wall_time_s: 0.2,
             steps_per_s: 100.0,
             best_eval_return: Some(9.0),
+            best_iteration: Some(2),
+            best_env_steps: Some(20),
             final_eval_return: 9.0,
             eval_episodes: 10,
             ranks: 1,

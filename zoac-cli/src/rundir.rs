@@ -163,8 +163,15 @@ pub struct Summary {
     pub wall_time_s: f64,
     /// `env_steps / wall_time_s`.
     pub steps_per_s: f64,
-    /// Best mean evaluation return (training evaluations and the final one).
+    /// Best mean evaluation return within the step budget (`steps`): the training
+    /// evaluations within it, and the final one when the run ended within it.
     pub best_eval_return: Option<f64>,
+    /// Iteration of that evaluation (absent in summaries written before it was recorded).
+    #[serde(default)]
+    pub best_iteration: Option<u64>,
+    /// Training env steps of that evaluation (absent as `best_iteration`).
+    #[serde(default)]
+    pub best_env_steps: Option<u64>,
     /// Mean return of the final evaluation.
     pub final_eval_return: f64,
     /// Episodes per evaluation.

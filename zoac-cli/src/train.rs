@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use zoac_core::{Checkpoint, Control, IterReport, MlpCritic, RunLimits, StopReason, Trainer};
-use zoac_policies::SavedPolicy;
+use zoac_policies::{PolicyOrigin, SavedPolicy};
 
 /// What `zoac train` was asked.
 #[derive(Clone, Debug, Default)]
@@ -356,23 +356,39 @@ fn run_one(
     let final_eval = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
     let spec = cfg.policy.clone();
     let final_policy = trainer.policy()?;
+    let final_origin = PolicyOrigin {
+        iteration: trainer.iteration(),
+        env_steps: trainer.env_steps(),
+        eval_return: final_eval,
+    };
     let saved_final = SavedPolicy::from_policy(
         spec.clone(),
         &*final_policy,
         action_space.clone(),
         trainer.normalizer().clone(),
-    )?;
+    )?
+    .with_origin(Some(final_origin));
     saved_final.save(dir.join(rundir::POLICY_FINAL))?;
-    let saved_best = match trainer.best() {
-        Some((best, theta, norm)) if best >= final_eval => {
+    // The best within the step budget (the paper's "max return within T steps"): the trainer
+    // counts only its evaluations within `--steps`, and the final evaluation competes only
+    // when the run ended within them (stopped early); the last iteration usually overshoots.
+    let final_counts = trainer.env_steps() <= cfg.steps;
+    let (saved_best, best_eval, best_at) = match trainer.best() {
+        Some((best, theta, norm)) if !(final_counts && final_eval > best) => {
             let mut p = policy.clone();
             p.set_params(theta)?;
-            SavedPolicy::from_policy(spec, &*p, action_space, norm.clone())?
+            let origin = trainer.best_at().map(|at| PolicyOrigin {
+                iteration: at.iteration,
+                env_steps: at.env_steps,
+                eval_return: best,
+            });
+            let saved = SavedPolicy::from_policy(spec, &*p, action_space, norm.clone())?
+                .with_origin(origin);
+            (saved, best, origin)
         }
-        _ => saved_final.clone(),
+        _ => (saved_final.clone(), final_eval, Some(final_origin)),
     };
     saved_best.save(dir.join(rundir::POLICY_BEST))?;
-    let best_eval = trainer.best().map_or(final_eval, |b| b.0.max(final_eval));
     let wall = trainer.wall_time_s();
     let interrupted = reason == StopReason::Requested;
     let summary = Summary {
@@ -391,6 +407,8 @@ fn run_one(
             0.0
         },
         best_eval_return: Some(best_eval),
+        best_iteration: best_at.map(|o| o.iteration),
+        best_env_steps: best_at.map(|o| o.env_steps),
         final_eval_return: final_eval,
         eval_episodes: rets.len(),
         ranks: cluster.size(),

@@ -40,6 +40,16 @@ hidden = [32, 32]
     p
 }
 
+/// The mean return `zoac eval` printed.
+fn eval_mean(text: &str) -> f64 {
+    text.split("mean return ")
+        .nth(1)
+        .and_then(|t| t.split(',').next())
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
 fn train(config: &Path, out: &Path, extra: &[&str]) -> Output {
     run_ok(
         zoac()
@@ -55,6 +65,73 @@ fn train(config: &Path, out: &Path, extra: &[&str]) -> Output {
 
 fn final_params(dir: &Path) -> Vec<f64> {
     serde_json::from_value(json(&dir.join("policy_final.json"))["params"].clone()).unwrap()
+}
+
+/// `policy_best.json` is the best evaluation within `steps` (the paper's "max return within T
+/// steps"): the last iteration overshoots 6000 steps to 6400, and the final evaluation there
+/// does not count. Both saved policies say where in the run they come from, and `zoac eval`
+/// of the best policy gives that evaluation's return again.
+#[test]
+fn the_best_policy_is_the_best_evaluation_within_the_steps() {
+    let d = scratch("best-within");
+    let cfg = quick_config(&d, 6000, "");
+    let run = d.join("run");
+    train(&cfg, &run, &[]);
+    let text = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let evals: Vec<(u64, u64, f64)> = text
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let r: Vec<&str> = l.split(',').collect();
+            let e = r[4].parse().ok()?;
+            Some((r[0].parse().unwrap(), r[1].parse().unwrap(), e))
+        })
+        .collect();
+    // Evaluated at iterations 2 and 4 (2560 and 5120 steps); the run stops at 6400.
+    assert_eq!(
+        evals.iter().map(|e| e.0).collect::<Vec<_>>(),
+        [2, 4],
+        "{text}"
+    );
+    let best = evals
+        .iter()
+        .copied()
+        .fold(evals[0], |b, e| if e.2 > b.2 { e } else { b });
+    let s = json(&run.join("summary.json"));
+    assert_eq!(s["env_steps"], 6400);
+    assert_eq!(s["best_eval_return"].as_f64(), Some(best.2), "{s}");
+    assert_eq!(s["best_iteration"], best.0, "{s}");
+    assert_eq!(s["best_env_steps"], best.1, "{s}");
+    let origin = |f: &str| json(&run.join(f))["origin"].clone();
+    let o = origin("policy_best.json");
+    assert_eq!(
+        (
+            o["iteration"].as_u64(),
+            o["env_steps"].as_u64(),
+            o["eval_return"].as_f64()
+        ),
+        (Some(best.0), Some(best.1), Some(best.2)),
+        "{o}"
+    );
+    let o = origin("policy_final.json");
+    assert_eq!(
+        (o["iteration"].as_u64(), o["env_steps"].as_u64()),
+        (Some(5), Some(6400))
+    );
+    assert_eq!(o["eval_return"], s["final_eval_return"]);
+    // The saved best policy is the one evaluated: its evaluation gives the same mean.
+    let out = run_ok(zoac().arg("eval").arg(&run).arg("--best"));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains(&format!(
+            "best policy of iteration {}, {} env steps, evaluation return {:.2}",
+            best.0, best.1, best.2
+        )),
+        "{text}"
+    );
+    let mean = eval_mean(&text);
+    assert!((mean - best.2).abs() < 1e-3, "{mean} vs {}", best.2);
+    std::fs::remove_dir_all(&d).ok();
 }
 
 #[test]
@@ -114,13 +191,7 @@ fn quick_train_writes_the_whole_run_directory() {
     // `zoac eval` uses the engine's evaluation seeds: its mean is the final evaluation.
     let out = run_ok(zoac().arg("eval").arg(&run));
     let text = String::from_utf8_lossy(&out.stdout);
-    let mean: f64 = text
-        .split("mean return ")
-        .nth(1)
-        .and_then(|t| t.split(',').next())
-        .unwrap()
-        .parse()
-        .unwrap();
+    let mean = eval_mean(&text);
     let fin = s["final_eval_return"].as_f64().unwrap();
     assert!((mean - fin).abs() < 1e-3, "{mean} vs {fin}");
 
@@ -133,6 +204,7 @@ fn quick_train_writes_the_whole_run_directory() {
     );
     let text = String::from_utf8_lossy(&out.stdout);
     for needle in [
+        "(final policy of iteration 5, 6400 env steps, evaluation return ",
         "clean",
         "observation noise σ=0.1",
         "parameter noise σ=0.05",

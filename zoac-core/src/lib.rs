@@ -43,7 +43,9 @@ pub use mlp_critic::{CriticInit, MlpCritic, MlpCriticConfig};
 pub use normalizer::ObsNormalizer;
 pub use optim::{Adam, AdamConfig};
 pub use policy::{Parameterized, Policy};
-pub use trainer::{Checkpoint, Control, IterReport, Observer, RunLimits, StopReason, Trainer};
+pub use trainer::{
+    BestAt, Checkpoint, Control, IterReport, Observer, RunLimits, StopReason, Trainer,
+};
 
 /// The items a training script needs.
 pub mod prelude {

@@ -130,7 +130,9 @@ impl<F: FnMut(&IterReport) -> Result<Control>> Observer for F {
 /// When [`Trainer::run`] stops; the first limit reached wins.
 #[derive(Clone, Debug, Default)]
 pub struct RunLimits {
-    /// Stop once this many training env steps are done.
+    /// Stop once this many training env steps are done. It is also the step budget of the
+    /// best evaluation ([`Trainer::set_best_budget`]): the last iteration overshoots it, and
+    /// an evaluation past it does not count toward [`Trainer::best`].
     pub max_env_steps: Option<u64>,
     /// Stop after this many iterations (in total, counting resumed ones).
     pub max_iterations: Option<u64>,
@@ -144,6 +146,15 @@ pub struct RunLimits {
     pub checkpoint_path: Option<std::path::PathBuf>,
     /// Set from outside (Ctrl-C) to stop cleanly after the current iteration.
     pub stop: Option<Arc<AtomicBool>>,
+}
+
+/// When the best evaluation of a run was taken ([`Trainer::best_at`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BestAt {
+    /// Iterations done when it was taken.
+    pub iteration: u64,
+    /// Training env steps done when it was taken.
+    pub env_steps: u64,
 }
 
 /// Why [`Trainer::run`] returned.
@@ -190,6 +201,10 @@ pub struct Checkpoint<C> {
     pub best_theta: Option<Vec<f64>>,
     /// Normalizer at the best evaluation.
     pub best_normalizer: Option<ObsNormalizer>,
+    /// Iteration and training env steps of the best evaluation (absent in checkpoints written
+    /// before they were recorded).
+    #[serde(default)]
+    pub best_at: Option<BestAt>,
     /// Wall time used so far, seconds.
     pub wall_time_s: f64,
     /// Loss of the critic fit applied when the checkpoint was taken; the next iteration
@@ -427,6 +442,9 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     best_eval: Option<f64>,
     best_theta: Option<Vec<f64>>,
     best_normalizer: Option<ObsNormalizer>,
+    best_at: Option<BestAt>,
+    /// Evaluations after more training env steps than this do not count toward the best.
+    best_budget: Option<u64>,
     wall_before: f64,
     started: Instant,
     /// The evaluation episodes' horizon: the task's time limit (`None`: the task has none, and
@@ -592,6 +610,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             best_eval: None,
             best_theta: None,
             best_normalizer: None,
+            best_at: None,
+            best_budget: None,
             wall_before: 0.0,
             started: Instant::now(),
             max_episode_steps,
@@ -679,6 +699,20 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 ));
             }
         }
+        if let Some(at) = ckpt.best_at {
+            if ckpt.best_eval.is_none() {
+                return Err(Error::CheckpointMismatch(
+                    "the best evaluation's iteration is saved without its return".into(),
+                ));
+            }
+            if at.iteration > ckpt.iteration || at.env_steps > ckpt.env_steps {
+                return Err(Error::CheckpointMismatch(format!(
+                    "the best evaluation (iteration {}, {} env steps) is later than the \
+                     checkpoint (iteration {}, {} env steps)",
+                    at.iteration, at.env_steps, ckpt.iteration, ckpt.env_steps
+                )));
+            }
+        }
         if let Some(b) = ckpt.best_eval
             && !b.is_finite()
         {
@@ -699,6 +733,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         t.best_eval = ckpt.best_eval;
         t.best_theta = ckpt.best_theta;
         t.best_normalizer = ckpt.best_normalizer;
+        t.best_at = ckpt.best_at;
         t.wall_before = ckpt.wall_time_s;
         t.flushed_loss = ckpt.flushed_loss;
         Ok(t)
@@ -742,6 +777,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             best_eval: self.best_eval,
             best_theta: self.best_theta.clone(),
             best_normalizer: self.best_normalizer.clone(),
+            best_at: self.best_at,
             wall_time_s: self.wall_time_s(),
             flushed_loss: self.flushed_loss,
         })
@@ -772,12 +808,31 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     pub fn env_steps(&self) -> u64 {
         self.env_steps
     }
-    /// Best evaluation so far: (return, θ, normalizer).
+    /// Best evaluation so far: (return, θ, normalizer). Only evaluations within the best's
+    /// step budget count ([`Trainer::set_best_budget`]; [`Trainer::run`] sets it to its
+    /// `max_env_steps`).
     pub fn best(&self) -> Option<(f64, &[f64], &ObsNormalizer)> {
         match (self.best_eval, &self.best_theta, &self.best_normalizer) {
             (Some(r), Some(t), Some(n)) => Some((r, t.as_slice(), n)),
             _ => None,
         }
+    }
+    /// When the best evaluation was taken: its iteration and training env steps (`None`
+    /// before any, or for a run resumed from a checkpoint that did not record it).
+    pub fn best_at(&self) -> Option<BestAt> {
+        self.best_at
+    }
+    /// Evaluations taken after more than `budget` training env steps no longer count toward
+    /// [`Trainer::best`] (`None`: all count, the default). A run's last iteration overshoots
+    /// its step budget, so without this its final evaluation could be a "best" past the
+    /// budget, which the paper's "max return within T steps" excludes. [`Trainer::run`] with
+    /// `max_env_steps` sets this to it.
+    pub fn set_best_budget(&mut self, budget: Option<u64>) {
+        self.best_budget = budget;
+    }
+    /// The step budget of [`Trainer::best`] ([`Trainer::set_best_budget`]).
+    pub fn best_budget(&self) -> Option<u64> {
+        self.best_budget
     }
     /// A copy of the policy template with the current θ.
     ///
@@ -1141,10 +1196,16 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 bias = self.value_bias(g, shift)?;
             }
             let mean = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
-            if self.best_eval.is_none_or(|b| mean > b) {
+            if self.best_eval.is_none_or(|b| mean > b)
+                && self.best_budget.is_none_or(|s| self.env_steps <= s)
+            {
                 self.best_eval = Some(mean);
                 self.best_theta = Some(self.theta.clone());
                 self.best_normalizer = Some(self.normalizer.clone());
+                self.best_at = Some(BestAt {
+                    iteration: self.iteration,
+                    env_steps: self.env_steps,
+                });
             }
             Some(mean)
         } else {
@@ -1523,6 +1584,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         observers: &mut [&mut dyn Observer],
     ) -> Result<StopReason> {
         let start = Instant::now();
+        if limits.max_env_steps.is_some() {
+            self.best_budget = limits.max_env_steps;
+        }
         let mut observer_stop = false;
         let reason = loop {
             if let Some(s) = limits.max_env_steps

@@ -171,6 +171,9 @@ fn resumed_run_equals_uninterrupted() {
         assert_eq!(resumed.normalizer(), full.normalizer());
         assert_eq!(resumed.critic(), full.critic());
         assert_eq!(resumed.env_steps(), full.env_steps());
+        // The best evaluation and where it was taken carry over too.
+        assert_eq!(resumed.best(), full.best());
+        assert_eq!(resumed.best_at(), full.best_at());
         std::fs::remove_dir_all(&dir).ok();
     }
 }
@@ -365,6 +368,67 @@ fn a_task_without_a_time_limit_trains_but_is_not_evaluated() {
     assert!(e.contains("max_steps") && e.contains("50"), "{e}");
 }
 
+/// `run` with a step budget keeps the best evaluation within it: the last iteration overshoots
+/// the budget, and its evaluation (the paper's "max return within T steps" leaves it out) is
+/// reported but not kept, even where it is the best one.
+#[test]
+fn the_best_is_the_best_evaluation_within_the_step_budget() {
+    let mut c = zoac_config(3);
+    c.eval_every = 1;
+    struct Log(Vec<IterReport>);
+    impl zoac_core::Observer for Log {
+        fn observe(&mut self, r: &IterReport) -> zoac_core::Result<zoac_core::Control> {
+            self.0.push(r.clone());
+            Ok(zoac_core::Control::Continue)
+        }
+    }
+    let best_of = |reports: &[IterReport], within: u64| {
+        reports
+            .iter()
+            .filter(|r| r.env_steps <= within)
+            .filter_map(|r| r.eval_return.map(|e| (e, r.iteration, r.env_steps)))
+            .fold(None, |b: Option<(f64, u64, u64)>, x| match b {
+                Some(b) if b.0 >= x.0 => Some(b),
+                _ => Some(x),
+            })
+            .unwrap()
+    };
+    // An iteration is at most 3 workers × 42 steps. Budgets ending inside iterations 2..=8:
+    // the best is always the best report within the budget, and with some budget the
+    // overshooting evaluation is the best of all reports (so the rule changes what is kept).
+    let mut excluded_a_better_one = false;
+    for iters in 1..8u64 {
+        let budget = iters * 126 + 17;
+        let mut t = Trainer::new(c.clone(), factory(), lin()).unwrap();
+        let mut log = Log(Vec::new());
+        let limits = RunLimits {
+            max_env_steps: Some(budget),
+            ..RunLimits::default()
+        };
+        t.run(&limits, &mut [&mut log]).unwrap();
+        assert_eq!(t.best_budget(), Some(budget));
+        let last = log.0.last().unwrap();
+        assert!(last.env_steps >= budget && last.eval_return.is_some());
+        let (ret, iteration, env_steps) = best_of(&log.0, budget);
+        assert_eq!(t.best().map(|b| b.0), Some(ret));
+        let at = t.best_at().unwrap();
+        assert_eq!((at.iteration, at.env_steps), (iteration, env_steps));
+        assert!(at.env_steps <= budget);
+        excluded_a_better_one |= best_of(&log.0, u64::MAX).0 > ret;
+    }
+    assert!(
+        excluded_a_better_one,
+        "no budget cut off a better evaluation"
+    );
+    // Without a budget (iterate alone) every evaluation counts.
+    let mut t = Trainer::new(c, factory(), lin()).unwrap();
+    let reports: Vec<IterReport> = (0..7).map(|_| t.iterate().unwrap()).collect();
+    assert_eq!(t.best_budget(), None);
+    let (ret, iteration, _) = best_of(&reports, u64::MAX);
+    assert_eq!(t.best().map(|b| b.0), Some(ret));
+    assert_eq!(t.best_at().map(|a| a.iteration), Some(iteration));
+}
+
 #[test]
 fn a_checkpoint_is_checked_before_it_is_resumed() {
     use zoac_core::mlp_critic::MlpCritic;
@@ -409,6 +473,19 @@ fn a_checkpoint_is_checked_before_it_is_resumed() {
     bad.best_theta = Some(vec![0.0; 6]);
     bad.best_normalizer = None;
     assert!(refused(bad).contains("together"));
+    // The best evaluation cannot come after the checkpoint, nor without its return.
+    assert_eq!(ck.best_at.map(|a| a.iteration), Some(2));
+    let mut bad = ck.clone();
+    bad.best_at = Some(zoac_core::BestAt {
+        iteration: 3,
+        env_steps: ck.env_steps,
+    });
+    assert!(refused(bad).contains("later than the checkpoint"));
+    let mut bad = ck.clone();
+    bad.best_eval = None;
+    bad.best_theta = None;
+    bad.best_normalizer = None;
+    assert!(refused(bad).contains("without its return"));
     // A normalizer with a bad clip is refused by `normalize` too, never a panic.
     let mut n = ck.normalizer.clone();
     n.clip = f64::NAN;

@@ -1,7 +1,7 @@
-//! Replays every committed reference (Gymnasium 1.4.0 + MuJoCo 3.17.0) in both modes:
-//! observations within 1e-12 over all 200 steps, rewards within 1e-6 relative, flags identical;
-//! every numeric info value of the reset and of every step within 1e-6 relative and bit for bit,
-//! with our info keys equal to the recorded ones.
+//! Replays every committed reference (Gymnasium 1.4.0 + MuJoCo 3.17.0) in both modes, bit for
+//! bit over all 200 steps: observations, rewards, qpos/qvel after each step, every numeric info
+//! value of the reset and of every step; flags identical, our info keys equal to the recorded
+//! ones.
 #![cfg(feature = "mujoco")]
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -27,12 +27,16 @@ fn check(id: &str) {
     for mode in [Mode::Trajectory, Mode::OneStep] {
         let r = replay_file(&fixture(id), mode).unwrap();
         assert_eq!(r.steps, 200, "{r}");
+        // The pinned libmujoco is the one Gymnasium's `mujoco` wheel ships, and our rewards
+        // emulate numpy's arithmetic, so the spec's §7.2 asks for the bits: observations,
+        // rewards, info values and the qpos/qvel state after every step exactly equal.
         assert!(
-            r.passes(1e-12, 1e-6),
+            r.passes(0.0, 0.0),
             "{r}\n{:?}\n{:?}",
             r.flag_mismatches,
             r.info_key_mismatches
         );
+        assert_eq!(r.state_max_abs, 0.0, "{r}");
         // Gymnasium's info, bit for bit, every recorded value compared.
         assert_eq!(r.info_bit_mismatches, 0, "{r}");
         assert_eq!(r.info_values, recorded_info_values(id), "{r}");

@@ -57,6 +57,6 @@ pub use linear::{Linear, LinearConfig};
 pub use mlp::{Mlp, MlpConfig};
 pub use pid::{Pid, PidChannel, PidConfig};
 pub use quantized::{QuantizedMlp, QuantizedMlpConfig, quantize_symmetric};
-pub use saved::{NormalizedPolicy, SAVED_POLICY_FORMAT, SavedPolicy};
+pub use saved::{NormalizedPolicy, PolicyOrigin, SAVED_POLICY_FORMAT, SavedPolicy};
 pub use spec::{KINDS, PolicySpec, build};
 pub use toeplitz::{Toeplitz, ToeplitzConfig};

@@ -51,6 +51,31 @@ pub struct SavedPolicy {
     pub params: Vec<f64>,
     /// The observation normalizer the policy was trained with.
     pub normalizer: ObsNormalizer,
+    /// Where in its training run the policy comes from, when known (records written before
+    /// it existed, or policies saved outside a run, have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<PolicyOrigin>,
+}
+
+/// Where a saved policy comes from in its training run: the evaluation it was kept for.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PolicyOrigin {
+    /// Training iterations done when it was evaluated.
+    pub iteration: u64,
+    /// Training env steps done when it was evaluated.
+    pub env_steps: u64,
+    /// The mean return of that evaluation.
+    pub eval_return: f64,
+}
+
+impl std::fmt::Display for PolicyOrigin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "iteration {}, {} env steps, evaluation return {:.2}",
+            self.iteration, self.env_steps, self.eval_return
+        )
+    }
 }
 
 impl SavedPolicy {
@@ -72,6 +97,7 @@ impl SavedPolicy {
             action_space,
             params: policy.params(),
             normalizer,
+            origin: None,
         };
         saved.validate()?;
         Ok(saved)
@@ -99,7 +125,23 @@ impl SavedPolicy {
         self.normalizer
             .validate()
             .map_err(|e| PolicyError::invalid("normalizer", e, "invalid normalizer"))?;
+        if let Some(o) = &self.origin
+            && !o.eval_return.is_finite()
+        {
+            return Err(PolicyError::invalid(
+                "origin.eval_return",
+                o.eval_return,
+                "must be finite",
+            ));
+        }
         Ok(())
+    }
+
+    /// The record with `origin` set (where in its run the policy comes from).
+    #[must_use]
+    pub fn with_origin(mut self, origin: Option<PolicyOrigin>) -> Self {
+        self.origin = origin;
+        self
     }
 
     /// Rebuilds the policy with the saved parameters.

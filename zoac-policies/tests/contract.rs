@@ -277,5 +277,34 @@ fn load_validates() {
         SavedPolicy::load(dir.join("missing.json")),
         Err(PolicyError::Io { .. })
     ));
+    // Where the policy comes from in its run: optional (records written before it existed
+    // have none and still load), saved and read back, and its return must be finite.
+    assert!(base.get("origin").is_none());
+    let origin = zoac_policies::PolicyOrigin {
+        iteration: 7,
+        env_steps: 8960,
+        eval_return: -153.25,
+    };
+    let with = good.clone().with_origin(Some(origin));
+    let path = dir.join("origin.json");
+    with.save(&path).unwrap();
+    let back = SavedPolicy::load(&path).unwrap();
+    assert_eq!(back.origin, Some(origin));
+    assert_eq!(
+        origin.to_string(),
+        "iteration 7, 8960 env steps, evaluation return -153.25"
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("-153.25"));
+    let bad = good.clone().with_origin(Some(zoac_policies::PolicyOrigin {
+        eval_return: f64::NAN,
+        ..origin
+    }));
+    let msg = bad.validate().unwrap_err().to_string();
+    assert!(
+        msg.contains("origin.eval_return") && msg.contains("NaN"),
+        "{msg}"
+    );
+    assert!(bad.save(&path).is_err());
     std::fs::remove_dir_all(&dir).ok();
 }
