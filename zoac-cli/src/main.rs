@@ -249,15 +249,17 @@ fn run(cli: Cli) -> Result<()> {
                 quiet: a.quiet,
                 dry_run: a.dry_run,
             };
-            if !(a.comm_timeout.is_finite() && a.comm_timeout > 0.0) {
-                return Err(CliError::invalid(
-                    "--comm-timeout",
-                    a.comm_timeout,
-                    "must be a positive number of seconds",
-                ));
-            }
-            let cluster =
-                cluster::Cluster::start(std::time::Duration::from_secs_f64(a.comm_timeout))?;
+            let timeout = std::time::Duration::try_from_secs_f64(a.comm_timeout)
+                .ok()
+                .filter(|t| !t.is_zero())
+                .ok_or_else(|| {
+                    CliError::invalid(
+                        "--comm-timeout",
+                        a.comm_timeout,
+                        "must be a positive number of seconds (at most about 1.8e19)",
+                    )
+                })?;
+            let cluster = cluster::Cluster::start(timeout)?;
             let r = train::train(&req, &stop, &cluster);
             if let Err(e) = &r
                 && cluster.size() > 1

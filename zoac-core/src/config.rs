@@ -328,6 +328,10 @@ fn count_in(field: &'static str, v: usize, max: usize, reason: &'static str) -> 
     Ok(())
 }
 
+/// The most env steps one ZOAC iteration may take (`workers × segments × rollout_len`): the
+/// iteration's buffers hold every step, so a larger product is refused before it is allocated.
+pub const MAX_ITERATION_STEPS: usize = 1 << 26;
+
 fn workers(field: &'static str, v: usize) -> Result<()> {
     count_in(field, v, MAX_WORKERS, "must be at most 65536")
 }
@@ -359,6 +363,17 @@ impl ZoacConfig {
         self.actor.validate("actor")?;
         if self.use_critic {
             self.critic.validate()?;
+        }
+        let steps = self
+            .workers
+            .checked_mul(self.segments)
+            .and_then(|x| x.checked_mul(self.rollout_len));
+        if steps.is_none_or(|x| x > MAX_ITERATION_STEPS) {
+            return Err(Error::invalid(
+                "segments",
+                self.segments,
+                "workers × segments × rollout_len (env steps per iteration) must be at most 2^26",
+            ));
         }
         if let Some(b) = self.top_b
             && (b == 0 || b > self.workers * self.segments)
@@ -466,6 +481,13 @@ impl TrainConfig {
                 "must be at least the number of policy parameters (and the policy must have some)",
             ));
         }
+        if time_limit == Some(0) {
+            return Err(Error::invalid(
+                "max_episode_steps",
+                0,
+                "a task's time limit must be at least one step",
+            ));
+        }
         if time_limit.is_none() {
             if !matches!(self.algorithm, Algorithm::Zoac(_)) {
                 return Err(Error::invalid(
@@ -507,6 +529,10 @@ mod tests {
         bad(&|c| c.gamma = 1.5, "`gamma` = 1.5");
         bad(&|c| c.top_b = Some(10_000), "`top_b` = 10000");
         bad(&|c| c.critic.epochs = 0, "epochs");
+        // Sizes whose product overflows, or would allocate without bound, are refused.
+        bad(&|c| c.segments = usize::MAX, "`segments`");
+        bad(&|c| c.segments = 1 << 20, "env steps per iteration");
+        bad(&|c| c.critic.hidden = vec![65536, 65536], "at most 2^28 weights");
         ZoacConfig::default().validate().unwrap();
         EsConfig::default().validate().unwrap();
         ArsConfig::default().validate().unwrap();

@@ -23,13 +23,56 @@ impl Step {
     }
 }
 
-/// A box `[low, high]` per coordinate (bounds may be infinite).
+/// A box `[low, high]` per coordinate (bounds may be infinite; serialized as the strings
+/// `"inf"` and `"-inf"`, since JSON has no infinity).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BoxSpace {
     /// Lower bounds.
+    #[serde(with = "bounds_serde")]
     pub low: Vec<f64>,
     /// Upper bounds.
+    #[serde(with = "bounds_serde")]
     pub high: Vec<f64>,
+}
+
+/// Bounds as JSON numbers, with `"inf"`, `"-inf"` (and `"nan"`, which validation refuses) for
+/// the values JSON cannot hold; serde_json would write them as `null` and not read them back.
+mod bounds_serde {
+    use serde::de::Error as _;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize, Deserialize)]
+    #[serde(untagged)]
+    enum Bound {
+        Number(f64),
+        Text(String),
+    }
+
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v.iter().map(|&x| match x {
+            x if x.is_finite() => Bound::Number(x),
+            x if x.is_nan() => Bound::Text("nan".into()),
+            x if x > 0.0 => Bound::Text("inf".into()),
+            _ => Bound::Text("-inf".into()),
+        }))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Vec::<Bound>::deserialize(d)?
+            .into_iter()
+            .map(|b| match b {
+                Bound::Number(x) => Ok(x),
+                Bound::Text(t) => match t.as_str() {
+                    "inf" => Ok(f64::INFINITY),
+                    "-inf" => Ok(f64::NEG_INFINITY),
+                    "nan" => Ok(f64::NAN),
+                    _ => Err(D::Error::custom(format!(
+                        "bound {t:?}: expected a number, \"inf\" or \"-inf\""
+                    ))),
+                },
+            })
+            .collect()
+    }
 }
 
 impl BoxSpace {

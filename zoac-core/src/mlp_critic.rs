@@ -63,6 +63,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Largest hidden-layer width accepted by [`MlpCriticConfig::validate`].
 pub const MAX_HIDDEN_WIDTH: usize = 1 << 16;
 
+/// Most weights and biases a critic may have ([`MlpCriticConfig::validate`] and
+/// [`MlpCritic::new`]): the fit keeps several copies of them (gradient, Adam's moments, `Wᵀ`).
+pub const MAX_CRITIC_PARAMS: usize = 1 << 28;
+
 /// Samples per forward pass in [`Critic::values`] (larger batches are processed in chunks, so
 /// the scratch stays small).
 const VALUES_CHUNK: usize = 512;
@@ -384,6 +388,18 @@ impl MlpCriticConfig {
                 "critic.hidden",
                 format!("{:?}", self.hidden),
                 "every width must be between 1 and 65536",
+            ));
+        }
+        // Weights between the hidden layers (the input layer's depend on the task and are
+        // checked when the critic is built): capped as the policies' parameters are.
+        let inner = self.hidden.windows(2).try_fold(0usize, |a, w| {
+            w[0].checked_mul(w[1]).and_then(|x| a.checked_add(x))
+        });
+        if inner.is_none_or(|n| n > MAX_CRITIC_PARAMS) {
+            return Err(Error::invalid(
+                "critic.hidden",
+                format!("{:?}", self.hidden),
+                "the critic may have at most 2^28 weights",
             ));
         }
         self.adam.validate("critic.adam")?;
@@ -1152,7 +1168,14 @@ fn checked_layout(obs_dim: usize, hidden: &[usize]) -> Result<(Vec<Layer>, usize
         ));
     }
     layout(obs_dim, hidden)
-        .ok_or_else(|| Error::invalid("critic.hidden", format!("{hidden:?}"), "too many weights"))
+        .filter(|(_, n)| *n <= MAX_CRITIC_PARAMS)
+        .ok_or_else(|| {
+            Error::invalid(
+                "critic.hidden",
+                format!("{hidden:?}"),
+                "too many weights (at most 2^28 with the input layer)",
+            )
+        })
 }
 
 impl<T: CriticScalar> MlpCritic<T> {

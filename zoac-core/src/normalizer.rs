@@ -78,18 +78,24 @@ impl RunningStat {
         }
         if self.count == 0 {
             *self = other.clone();
-            return Ok(());
+        } else {
+            let na = self.count as f64;
+            let nb = other.count as f64;
+            let n = na + nb;
+            for i in 0..self.mean.len() {
+                let d = other.mean[i] - self.mean[i];
+                self.mean[i] += d * nb / n;
+                self.m2[i] += other.m2[i] + d * d * na * nb / n;
+            }
+            self.count += other.count;
         }
-        let na = self.count as f64;
-        let nb = other.count as f64;
-        let n = na + nb;
-        for i in 0..self.mean.len() {
-            let d = other.mean[i] - self.mean[i];
-            self.mean[i] += d * nb / n;
-            self.m2[i] += other.m2[i] + d * d * na * nb / n;
-        }
-        self.count += other.count;
-        Ok(())
+        // Finite observations can still overflow the sums (|x| ≳ 1e154 squared): reported here,
+        // once per merge, instead of a normalizer that quietly falls back to std 1.
+        crate::error::check_finite("observation statistics: mean", &self.mean)?;
+        crate::error::check_finite(
+            "observation statistics: m2 (sum of squared deviations)",
+            &self.m2,
+        )
     }
 
     /// Clears to empty, keeping the dimension.

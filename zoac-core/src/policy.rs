@@ -32,7 +32,9 @@ pub trait Parameterized {
     /// [`Error::NonFinite`](crate::Error::NonFinite) when an entry is NaN or infinite.
     fn set_params(&mut self, params: &[f64]) -> Result<()>;
 
-    /// The parameters as a new vector (allocates; not for hot paths).
+    /// The parameters as a new vector (allocates; not for hot paths). Where `params_into`
+    /// fails the vector stays zero: the engine and the saved-policy code call `params_into`
+    /// and report its error instead.
     fn params(&self) -> Vec<f64> {
         let mut v = vec![0.0; self.num_params()];
         // The length is right by construction.

@@ -45,6 +45,9 @@ pub(crate) struct RolloutCtx<'a> {
     pub store_obs: bool,
     /// Start a new episode at the start of this rollout even if one is running.
     pub restart: bool,
+    /// The task's time limit: an episode-wise rollout (`segment_len` `None`) that outlasts it
+    /// is an error, not an endless loop.
+    pub max_episode_steps: Option<usize>,
 }
 
 /// The part of a worker that a checkpoint must keep to continue exactly.
@@ -286,6 +289,17 @@ impl<E: Env, P: Policy> Worker<E, P> {
                 self.episode_return += st.reward;
                 self.episode_len += 1;
                 k += 1;
+                if !st.done()
+                    && ctx.segment_len.is_none()
+                    && let Some(limit) = ctx.max_episode_steps
+                    && self.episode_len >= limit as u64
+                {
+                    return Err(Error::invalid(
+                        "max_episode_steps",
+                        limit,
+                        "the task's episode ran past its time limit without being truncated",
+                    ));
+                }
                 if st.done() {
                     // A truncation bootstraps from the final observation; a termination does not.
                     if st.truncated && !st.terminated && ctx.store_obs {

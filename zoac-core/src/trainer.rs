@@ -148,6 +148,37 @@ pub struct RunLimits {
     pub stop: Option<Arc<AtomicBool>>,
 }
 
+/// The loss of a critic fit, when finite (a user's [`Critic`] may report anything).
+fn finite_loss(r: crate::critic::FitReport) -> Result<f64> {
+    if r.loss.is_finite() {
+        Ok(r.loss)
+    } else {
+        Err(Error::NonFinite {
+            what: "critic fit loss",
+            index: 0,
+            value: r.loss,
+        })
+    }
+}
+
+/// `env` when its sizes are the first task's (`obs_dim`, `act_dim`): a factory whose tasks differ
+/// in size would otherwise fail later, inside a policy or the normalizer.
+fn check_env_sizes<E: Env>(env: E, obs_dim: usize, act_dim: usize) -> Result<E> {
+    for (what, first, this) in [
+        ("observation size of a later task", obs_dim, env.obs_dim()),
+        ("action size of a later task", act_dim, env.act_dim()),
+    ] {
+        if first != this {
+            return Err(Error::SizeMismatch {
+                what,
+                policy: first,
+                env: this,
+            });
+        }
+    }
+    Ok(env)
+}
+
 /// When the best evaluation of a run was taken ([`Trainer::best_at`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct BestAt {
@@ -220,7 +251,8 @@ impl<C: Serialize + DeserializeOwned> Checkpoint<C> {
     /// Writes the checkpoint as JSON, atomically (temporary file, then rename).
     ///
     /// # Errors
-    /// [`Error::Io`] on a file-system failure.
+    /// [`Error::Io`] on a file-system failure, [`Error::Corrupt`] (nothing written) when the
+    /// JSON would not load back, e.g. for a non-finite number in it.
     pub fn save(&self, path: &Path) -> Result<()> {
         let io = |source| Error::Io {
             path: path.display().to_string(),
@@ -230,6 +262,14 @@ impl<C: Serialize + DeserializeOwned> Checkpoint<C> {
             path: path.display().to_string(),
             reason: e.to_string(),
         })?;
+        // JSON has no NaN or ±inf (serde_json writes them as `null`): a checkpoint holding one
+        // (a policy's episode state, an optimizer moment) is refused now, not at the resume.
+        if let Err(e) = serde_json::from_slice::<Self>(&json) {
+            return Err(Error::Corrupt {
+                path: path.display().to_string(),
+                reason: format!("it would not load back, not written (a NaN or ±inf?): {e}"),
+            });
+        }
         write_atomic(path, &json).map_err(io)
     }
 
@@ -371,6 +411,20 @@ fn run_episode_recorded<E: Env + ?Sized, P: Policy + ?Sized>(
 ) -> Result<(f64, usize)> {
     let (od, ad) = (env.obs_dim(), env.act_dim());
     check_len("normalizer", od, normalizer.dim())?;
+    if !(noise.obs_std.is_finite() && noise.obs_std >= 0.0) {
+        return Err(Error::invalid(
+            "obs_std",
+            noise.obs_std,
+            "observation noise must be finite and >= 0",
+        ));
+    }
+    if noise.obs_std > 0.0 && noise.rng.is_none() {
+        return Err(Error::invalid(
+            "obs_std",
+            noise.obs_std,
+            "observation noise needs an RNG (EpisodeNoise::rng)",
+        ));
+    }
     let (mut raw, mut norm, mut action) = (vec![0.0; od], vec![0.0; od], vec![0.0; ad]);
     env.reset(Some(seed), &mut raw)?;
     policy.reset();
@@ -560,7 +614,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             });
         }
         let d = policy.num_params();
-        let theta = policy.params();
+        let mut theta = vec![0.0; d];
+        policy.params_into(&mut theta)?;
         check_finite("initial parameters", &theta)?;
         let max_episode_steps = probe.max_episode_steps();
         config.validate_for(d, max_episode_steps)?; // includes the noise table's length
@@ -576,7 +631,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         for id in 0..config.algorithm.workers() {
             let env = match probe.take() {
                 Some(e) => e,
-                None => factory.make()?,
+                None => check_env_sizes(factory.make()?, od, policy.act_dim())?,
             };
             workers.push(Worker::new(id, env, policy.clone()));
         }
@@ -748,7 +803,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         match (self.pending_fit.take(), self.critic.as_mut()) {
             (Some(it), Some(critic)) => {
                 let mut rng = rng_for(self.config.seed, Stream::Critic, it, 0, 0);
-                let loss = critic.fit(&self.fit_obs, &self.fit_targets, &mut rng)?.loss;
+                let loss = finite_loss(critic.fit(&self.fit_obs, &self.fit_targets, &mut rng)?)?;
                 self.flushed_loss = Some(loss);
                 Ok(Some(loss))
             }
@@ -864,7 +919,11 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let mine = block(all, self.comm.size(), self.comm.rank());
         let k = mine.len();
         while self.eval_slots.len() < k {
-            let env = self.factory.make()?;
+            let env = check_env_sizes(
+                self.factory.make()?,
+                self.normalizer.dim(),
+                self.template.act_dim(),
+            )?;
             self.eval_slots.push(EvalSlot {
                 env,
                 policy: self.template.clone(),
@@ -960,6 +1019,19 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let t0 = Instant::now();
         self.comm
             .all_gather(what, &self.xbuf, &mut self.xout, &mut self.xlens)?;
+        // A `Comm` must return one part per rank, covering its output exactly.
+        if self.xlens.len() != self.comm.size()
+            || self.xlens.iter().try_fold(0usize, |a, &l| a.checked_add(l)) != Some(self.xout.len())
+        {
+            return Err(Error::Distributed(format!(
+                "{what}: the all-gather returned {} parts of {} bytes in all for {} ranks and \
+                 {} bytes of output",
+                self.xlens.len(),
+                self.xlens.iter().fold(0usize, |a, &l| a.saturating_add(l)),
+                self.comm.size(),
+                self.xout.len()
+            )));
+        }
         self.comm_bytes += (self.xbuf.len() + self.xout.len()) as u64;
         self.comm_time_s += t0.elapsed().as_secs_f64();
         Ok(())
@@ -1300,6 +1372,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             action_noise: z.action_noise,
             store_obs,
             restart: z.restart_episodes,
+            max_episode_steps: self.max_episode_steps,
         };
         let segments = z.segments;
         // The critic fit on the previous iteration's data (deferred so a checkpoint can hold
@@ -1324,7 +1397,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 } else {
                     c.fit(fit_obs, fit_targets, &mut rng)
                 };
-                report.map(|r| Some(r.loss))
+                report.and_then(finite_loss).map(Some)
             }
             _ => Ok(None),
         };
@@ -1504,6 +1577,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             action_noise: 0.0,
             store_obs: false,
             restart: false,
+            max_episode_steps: self.max_episode_steps,
         };
         let n = self.config.algorithm.workers();
         let res = Self::rollouts(&mut self.workers, &ctx, &|w| {
@@ -1583,6 +1657,11 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         limits: &RunLimits,
         observers: &mut [&mut dyn Observer],
     ) -> Result<StopReason> {
+        if let Some(t) = limits.target_return
+            && t.is_nan()
+        {
+            return Err(Error::invalid("target_return", t, "must be a number"));
+        }
         let start = Instant::now();
         if limits.max_env_steps.is_some() {
             self.best_budget = limits.max_env_steps;

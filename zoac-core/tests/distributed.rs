@@ -259,3 +259,51 @@ fn a_stop_on_one_rank_stops_every_rank_at_the_same_iteration() {
     );
     assert_eq!((t.iteration(), t.theta()), (2, stopped[0].2.as_slice()));
 }
+
+/// A `Comm` that claims two ranks but returns only its own part, or one byte too many: the
+/// engine reports the exchange by name instead of slicing out of range or keeping stale data.
+#[test]
+fn a_comm_returning_the_wrong_parts_is_reported() {
+    struct Liar {
+        extra: bool,
+    }
+    impl Comm for Liar {
+        fn rank(&self) -> usize {
+            0
+        }
+        fn size(&self) -> usize {
+            2
+        }
+        fn all_gather(
+            &self,
+            _what: &'static str,
+            local: &[u8],
+            out: &mut Vec<u8>,
+            lens: &mut Vec<usize>,
+        ) -> zoac_core::Result<()> {
+            out.clear();
+            lens.clear();
+            out.extend_from_slice(local);
+            lens.push(local.len());
+            if self.extra {
+                // Two parts, but the output is one byte longer than they are.
+                out.extend_from_slice(local);
+                out.push(0);
+                lens.push(local.len());
+            }
+            Ok(())
+        }
+    }
+    for extra in [false, true] {
+        let e = Trainer::new(zoac_config(2), || Ok(Reach::new(40)), lin())
+            .unwrap()
+            .distribute(Arc::new(Liar { extra }))
+            .and_then(|mut t| t.iterate().map(|_| ()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("the all-gather returned") && e.contains("for 2 ranks"),
+            "{e}"
+        );
+    }
+}

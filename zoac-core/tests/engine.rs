@@ -232,19 +232,11 @@ fn zoac_improves_the_return() {
 #[test]
 fn errors_are_reported_not_carried() {
     // A size mismatch between policy and task.
-    let bad = Trainer::new(
-        zoac_config(1),
-        || Ok(Reach::new(10)),
-        common::Lin { w: vec![0.0; 6] },
-    );
-    assert!(bad.is_ok());
-    struct Wide;
     let e = Trainer::new(zoac_config(1), || Ok(WideEnv(Reach::new(10))), lin())
         .err()
         .unwrap()
         .to_string();
     assert!(e.contains("observation size"), "{e}");
-    let _ = Wide;
     // A NaN reward in a rollout.
     let mut t = Trainer::new(
         zoac_config(1),
@@ -269,6 +261,132 @@ fn errors_are_reported_not_carried() {
     c.noise_table_size = 3;
     let e = Trainer::new(c, factory(), lin()).err().unwrap().to_string();
     assert!(e.contains("noise_table_size"), "{e}");
+}
+
+/// `Reach` that breaks the `Env` contract as a user's task might: `obs_dim` observations (the
+/// extra ones 0), a declared time limit it may not keep (`truncate: false`), observations
+/// scaled by `scale`.
+struct Faulty {
+    inner: Reach,
+    obs_dim: usize,
+    limit: Option<usize>,
+    truncate: bool,
+    scale: f64,
+}
+
+impl Faulty {
+    fn new() -> Self {
+        Faulty {
+            inner: Reach::new(40),
+            obs_dim: 3,
+            limit: Some(40),
+            truncate: true,
+            scale: 1.0,
+        }
+    }
+    fn write(&self, inner: &[f64; 3], obs: &mut [f64]) {
+        obs.iter_mut().for_each(|o| *o = 0.0);
+        for (o, &x) in obs.iter_mut().zip(inner) {
+            *o = self.scale * x;
+        }
+    }
+}
+
+impl zoac_core::Env for Faulty {
+    fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+    fn act_dim(&self) -> usize {
+        2
+    }
+    fn action_space(&self) -> zoac_core::BoxSpace {
+        self.inner.action_space()
+    }
+    fn observation_space(&self) -> zoac_core::BoxSpace {
+        zoac_core::BoxSpace::uniform(self.obs_dim, f64::NEG_INFINITY, f64::INFINITY)
+    }
+    fn max_episode_steps(&self) -> Option<usize> {
+        self.limit
+    }
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> zoac_core::Result<()> {
+        let mut o = [0.0; 3];
+        self.inner.reset(seed, &mut o)?;
+        self.write(&o, obs);
+        Ok(())
+    }
+    fn step(&mut self, a: &[f64], obs: &mut [f64]) -> zoac_core::Result<zoac_core::Step> {
+        let mut o = [0.0; 3];
+        // Far from the box's edge: the mass is kept inside, so only a time limit ends it.
+        self.inner.x = self.inner.x.map(|x| x.clamp(-2.0, 2.0));
+        let mut st = self.inner.step(a, &mut o)?;
+        self.write(&o, obs);
+        st.truncated &= self.truncate;
+        Ok(st)
+    }
+}
+
+/// Tasks and critics that break their contracts are reported by name, never a panic, a NaN
+/// carried on, or an endless loop.
+#[test]
+fn contract_breaking_tasks_are_reported() {
+    let make = |f: fn(&mut Faulty)| {
+        move || {
+            let mut e = Faulty::new();
+            f(&mut e);
+            Ok(e)
+        }
+    };
+    let err = |c: TrainConfig, f: fn(&mut Faulty)| -> String {
+        match Trainer::new(c, make(f), lin()) {
+            Err(e) => e.to_string(),
+            Ok(mut t) => t.iterate().unwrap_err().to_string(),
+        }
+    };
+    // The contract kept: the same trainings run.
+    let fine: fn(&mut Faulty) = |_| {};
+    assert!(
+        Trainer::new(es_config(1, 0.005), make(fine), lin())
+            .unwrap()
+            .iterate()
+            .is_ok()
+    );
+    // An episode-wise rollout (ES, ARS) on a task that declares a limit and never truncates
+    // stops at the limit with an error, instead of looping and filling memory.
+    let e = err(es_config(1, 0.005), |f| f.truncate = false);
+    assert!(e.contains("max_episode_steps") && e.contains("40"), "{e}");
+    // A time limit of zero steps.
+    let e = err(zoac_config(1), |f| f.limit = Some(0));
+    assert!(e.contains("max_episode_steps"), "{e}");
+    // Finite observations whose squares overflow the running statistic.
+    let e = err(zoac_config(1), |f| f.scale = 1e200);
+    assert!(e.contains("observation statistics"), "{e}");
+    // A factory whose later tasks differ in size from the first.
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let made = AtomicUsize::new(0);
+    let e = Trainer::new(
+        zoac_config(1),
+        || {
+            let mut e = Faulty::new();
+            if made.fetch_add(1, Ordering::SeqCst) > 0 {
+                e.obs_dim = 4;
+            }
+            Ok(e)
+        },
+        lin(),
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("observation size of a later task"), "{e}");
+    // A run whose target return is NaN.
+    let mut t = Trainer::new(zoac_config(1), factory(), lin()).unwrap();
+    let limits = RunLimits {
+        target_return: Some(f64::NAN),
+        max_iterations: Some(1),
+        ..RunLimits::default()
+    };
+    let e = t.run(&limits, &mut []).unwrap_err().to_string();
+    assert!(e.contains("target_return"), "{e}");
 }
 
 struct WideEnv(Reach);
@@ -486,6 +604,17 @@ fn a_checkpoint_is_checked_before_it_is_resumed() {
     bad.best_theta = None;
     bad.best_normalizer = None;
     assert!(refused(bad).contains("without its return"));
+    // A checkpoint that JSON cannot hold (a non-finite number would be written as `null`)
+    // is refused when saved, and nothing is written.
+    let mut bad = ck.clone();
+    bad.workers[0].episode_return = f64::INFINITY;
+    let path = std::env::temp_dir().join(format!("zoac-bad-ckpt-{}.json", std::process::id()));
+    let e = bad.save(&path).unwrap_err().to_string();
+    assert!(e.contains("would not load back"), "{e}");
+    assert!(!path.exists());
+    ck.save(&path).unwrap();
+    assert_eq!(Checkpoint::<MlpCritic>::load(&path).unwrap(), ck);
+    std::fs::remove_file(&path).ok();
     // A normalizer with a bad clip is refused by `normalize` too, never a panic.
     let mut n = ck.normalizer.clone();
     n.clip = f64::NAN;

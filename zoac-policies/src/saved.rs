@@ -89,13 +89,17 @@ impl SavedPolicy {
         action_space: BoxSpace,
         normalizer: ObsNormalizer,
     ) -> Result<Self> {
+        let mut params = vec![0.0; policy.num_params()];
+        policy.params_into(&mut params).map_err(|e| {
+            PolicyError::invalid("params", e, "the policy did not give its parameters")
+        })?;
         let saved = SavedPolicy {
             format: SAVED_POLICY_FORMAT,
             spec,
             obs_dim: policy.obs_dim(),
             act_dim: policy.act_dim(),
             action_space,
-            params: policy.params(),
+            params,
             normalizer,
             origin: None,
         };

@@ -308,3 +308,46 @@ fn load_validates() {
     assert!(bad.save(&path).is_err());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A policy on an unbounded action box (a user task's `(-inf, inf)`) saves and loads: JSON has
+/// no infinity, so the bounds are written as `"inf"` / `"-inf"`; finite bounds stay numbers.
+#[test]
+fn infinite_action_bounds_save_and_load() {
+    let dir = std::env::temp_dir().join(format!("zoac-policies-inf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let open = BoxSpace {
+        low: vec![f64::NEG_INFINITY, -2.0, f64::NEG_INFINITY],
+        high: vec![f64::INFINITY, 0.5, 3.0],
+    };
+    for kind in ["linear", "toeplitz", "pid"] {
+        let spec: PolicySpec = kind.parse().unwrap();
+        let p = spec
+            .build(OBS, ACT, &open, &mut ZRng::seed_from_u64(2))
+            .unwrap();
+        let saved = SavedPolicy::from_policy(
+            spec,
+            &*p,
+            open.clone(),
+            ObsNormalizer::identity(OBS, true, 10.0),
+        )
+        .unwrap();
+        let path = dir.join(format!("{kind}.json"));
+        saved.save(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.contains("\"-inf\"") && text.contains("\"inf\""),
+            "{text}"
+        );
+        assert!(text.contains("-2.0") && text.contains("0.5"), "{text}");
+        let back = SavedPolicy::load(&path).unwrap();
+        assert_eq!(back.action_space, open, "{kind}");
+        assert_eq!(back, saved, "{kind}");
+    }
+    // A bound that is neither a number nor ±inf is refused, by name.
+    let text = std::fs::read_to_string(dir.join("linear.json")).unwrap();
+    let path = dir.join("bad.json");
+    std::fs::write(&path, text.replacen("\"-inf\"", "\"-infinity\"", 1)).unwrap();
+    let msg = SavedPolicy::load(&path).unwrap_err().to_string();
+    assert!(msg.contains("-infinity"), "{msg}");
+    std::fs::remove_dir_all(&dir).ok();
+}
