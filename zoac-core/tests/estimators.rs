@@ -1,0 +1,228 @@
+//! The actor updates against the gradient they estimate, computed by hand.
+//!
+//! The task is a bandit: the action is θ itself (`Direct`), every step pays
+//! `r(θ) = −|θ − target|²`, so `∇r = −2 (θ − target)` is known exactly, and for antithetic
+//! pairs `r(θ + σε) − r(θ − σε) = 2σ ε·∇r` holds without error (a quadratic). Each estimator
+//! then reduces to `(1/P) Σ_p (ε_p·g) ε_p` over its P pairs, whose mean is `g`:
+//!
+//! * ES (Salimans et al.): `g = ∇J = len · ∇r` for episodes of `len` steps, the reported norm
+//!   `|ĝ|` within sampling error of `|g|` (this checks the `1/(2Dσ)` scale), and Adam's first
+//!   step `lr · sign(ĝ)` uphill on every coordinate;
+//! * ZOAC, Eq. 16 with the segment advantages of Eq. 15: `g = c ∇r` with
+//!   `c = Σ_{k<N} (γλ)^k` (the advantage of a segment of N steps without a critic; with the
+//!   untrained critic every TD residual is shifted by the same constant, which the pair
+//!   cancels), the same checks;
+//! * ARS (Mania et al.): the step `α / (b σ_R) Σ (r⁺ − r⁻) δ` along `g`, of length ≈ `2α`
+//!   (`σ_R ≈ ν |g|`).
+//!
+//! With P = 512 pairs in 4 dimensions the sampling error of `|ĝ| / |g|` is about 7 %; the runs
+//! are seeded, so the checks are deterministic, and they have room on either side.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use zoac_core::error::check_len;
+use zoac_core::mlp_critic::MlpCriticConfig;
+use zoac_core::optim::AdamConfig;
+use zoac_core::{
+    Algorithm, ArsConfig, BoxSpace, Env, EsConfig, IterReport, Parameterized, Policy, Result,
+    Shaping, Step, TrainConfig, Trainer, ZoacConfig,
+};
+
+const D: usize = 4;
+const TARGET: [f64; D] = [0.5, -0.5, 0.5, -0.5];
+
+/// One constant observation; every step pays `−|a − target|²`; truncated after `len` steps.
+struct Bandit {
+    t: usize,
+    len: usize,
+}
+
+impl Env for Bandit {
+    fn obs_dim(&self) -> usize {
+        1
+    }
+    fn act_dim(&self) -> usize {
+        D
+    }
+    fn action_space(&self) -> BoxSpace {
+        BoxSpace::uniform(D, f64::NEG_INFINITY, f64::INFINITY)
+    }
+    fn observation_space(&self) -> BoxSpace {
+        BoxSpace::uniform(1, 1.0, 1.0)
+    }
+    fn max_episode_steps(&self) -> Option<usize> {
+        Some(self.len)
+    }
+    fn reset(&mut self, _seed: Option<u64>, obs: &mut [f64]) -> Result<()> {
+        check_len("observation", 1, obs.len())?;
+        obs[0] = 1.0;
+        self.t = 0;
+        Ok(())
+    }
+    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Result<Step> {
+        check_len("action", D, action.len())?;
+        obs[0] = 1.0;
+        self.t += 1;
+        let reward = -action
+            .iter()
+            .zip(TARGET)
+            .map(|(a, t)| (a - t) * (a - t))
+            .sum::<f64>();
+        Ok(Step {
+            reward,
+            terminated: false,
+            truncated: self.t >= self.len,
+        })
+    }
+}
+
+/// `a = θ`: the policy's parameters are its action.
+#[derive(Clone)]
+struct Direct([f64; D]);
+
+impl Parameterized for Direct {
+    fn num_params(&self) -> usize {
+        D
+    }
+    fn params_into(&self, out: &mut [f64]) -> Result<()> {
+        check_len("params", D, out.len())?;
+        out.copy_from_slice(&self.0);
+        Ok(())
+    }
+    fn set_params(&mut self, p: &[f64]) -> Result<()> {
+        check_len("params", D, p.len())?;
+        self.0.copy_from_slice(p);
+        Ok(())
+    }
+}
+
+impl Policy for Direct {
+    fn obs_dim(&self) -> usize {
+        1
+    }
+    fn act_dim(&self) -> usize {
+        D
+    }
+    fn act(&mut self, _obs: &[f64], action: &mut [f64]) -> Result<()> {
+        action.copy_from_slice(&self.0);
+        Ok(())
+    }
+    fn clone_box(&self) -> Box<dyn Policy> {
+        Box::new(self.clone())
+    }
+}
+
+/// ∇r at θ = 0.
+fn grad_r() -> [f64; D] {
+    TARGET.map(|t| 2.0 * t)
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// One iteration from θ = 0 on episodes of `len` steps: (Δθ, the report).
+fn one_iteration(config: TrainConfig, len: usize) -> (Vec<f64>, IterReport) {
+    let mut t = Trainer::new(config, move || Ok(Bandit { t: 0, len }), Direct([0.0; D])).unwrap();
+    assert_eq!(t.theta(), [0.0; D]);
+    let r = t.iterate().unwrap();
+    (t.theta().to_vec(), r)
+}
+
+fn base(algorithm: Algorithm) -> TrainConfig {
+    TrainConfig {
+        seed: 17,
+        algorithm,
+        noise_table_size: 100_000,
+        eval_every: 0,
+        ..TrainConfig::default()
+    }
+}
+
+/// `|ĝ|` is `|g|` within sampling error, and Adam's first step is `lr · sign(g)`: uphill, by
+/// `lr`, on every coordinate.
+fn check_adam_step(what: &str, dtheta: &[f64], grad_norm: f64, g: &[f64], lr: f64) {
+    let ratio = grad_norm / norm(g);
+    assert!((0.8..1.2).contains(&ratio), "{what}: |ĝ| / |g| = {ratio}");
+    for (i, (&d, &gi)) in dtheta.iter().zip(g).enumerate() {
+        assert!(
+            (d - lr * gi.signum()).abs() <= 1e-6 * lr,
+            "{what}: Δθ[{i}] = {d}, gradient {gi}"
+        );
+    }
+}
+
+#[test]
+fn es_estimates_the_gradient_of_the_return() {
+    let (len, lr) = (10, 0.01);
+    let config = base(Algorithm::Es(EsConfig {
+        workers: 2,
+        directions: 512,
+        sigma: 0.02,
+        optimizer: AdamConfig {
+            lr,
+            ..AdamConfig::default()
+        },
+        l2: 0.0,
+        shaping: Shaping::None,
+        reward_shift: 0.0,
+    }));
+    let (dtheta, r) = one_iteration(config, len);
+    let g = grad_r().map(|x| x * len as f64);
+    check_adam_step("ES", &dtheta, r.grad_norm, &g, lr);
+    assert_eq!(r.iter_steps, 2 * 512 * len as u64);
+}
+
+#[test]
+fn zoac_estimates_the_segment_advantage_gradient() {
+    let (n, lr) = (5usize, 0.005);
+    let (gamma, lambda) = (0.99, 0.95);
+    let c: f64 = (0..n).map(|k| (gamma * lambda as f64).powi(k as i32)).sum();
+    let g = grad_r().map(|x| x * c);
+    for use_critic in [false, true] {
+        let config = base(Algorithm::Zoac(ZoacConfig {
+            workers: 2,
+            rollout_len: n,
+            segments: 512,
+            sigma: 0.02,
+            gamma,
+            lambda,
+            actor: AdamConfig {
+                lr,
+                ..AdamConfig::default()
+            },
+            critic: MlpCriticConfig {
+                hidden: vec![8, 8],
+                ..MlpCriticConfig::default()
+            },
+            use_critic,
+            shaping: Shaping::None,
+            antithetic: true,
+            ..ZoacConfig::default()
+        }));
+        // Episodes outlast the iteration (512 segments of 5 steps), so no segment is cut.
+        let (dtheta, r) = one_iteration(config, 10_000);
+        let what = format!("ZOAC, critic {use_critic}");
+        check_adam_step(&what, &dtheta, r.grad_norm, &g, lr);
+        assert_eq!(r.iter_steps, 2 * 512 * n as u64, "{what}");
+    }
+}
+
+#[test]
+fn ars_steps_along_the_gradient() {
+    let (len, alpha) = (10, 0.01);
+    let config = base(Algorithm::Ars(ArsConfig {
+        workers: 2,
+        directions: 512,
+        top_b: 512,
+        sigma: 0.02,
+        step_size: alpha,
+        reward_shift: 0.0,
+    }));
+    let (dtheta, r) = one_iteration(config, len);
+    let g = grad_r();
+    let cos = dtheta.iter().zip(&g).map(|(a, b)| a * b).sum::<f64>() / (norm(&dtheta) * norm(&g));
+    assert!(cos > 0.95, "cos(Δθ, g) = {cos}");
+    let ratio = norm(&dtheta) / (2.0 * alpha);
+    assert!((0.8..1.2).contains(&ratio), "|Δθ| / 2α = {ratio}");
+    assert!((r.grad_norm - norm(&dtheta)).abs() < 1e-12);
+}
