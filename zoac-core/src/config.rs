@@ -532,7 +532,10 @@ mod tests {
         // Sizes whose product overflows, or would allocate without bound, are refused.
         bad(&|c| c.segments = usize::MAX, "`segments`");
         bad(&|c| c.segments = 1 << 20, "env steps per iteration");
-        bad(&|c| c.critic.hidden = vec![65536, 65536], "at most 2^28 weights");
+        bad(
+            &|c| c.critic.hidden = vec![65536, 65536],
+            "at most 2^28 weights",
+        );
         ZoacConfig::default().validate().unwrap();
         EsConfig::default().validate().unwrap();
         ArsConfig::default().validate().unwrap();

@@ -266,7 +266,8 @@ mod tests {
         assert_eq!(d.u64().unwrap(), 7);
         let mut xs = Vec::new();
         d.f64s_into(&mut xs).unwrap();
-        assert_eq!(xs[1].to_bits(), (-0.0f64).to_bits());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&xs), bits(&[1.5, -0.0, f64::MIN_POSITIVE]));
         let mut is = Vec::new();
         d.usizes_into(&mut is).unwrap();
         assert_eq!(is, [3, 9]);

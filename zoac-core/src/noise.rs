@@ -176,5 +176,15 @@ mod tests {
             let i = a.sample_index(100_000, &mut rng);
             assert_eq!(i, 0);
         }
+        // Otherwise every start 0..=len−dim is drawn, about evenly: 10 starts of a 5-long slice
+        // in a 14-long table, 10 000 draws.
+        let small = NoiseTable::new(14, 2).unwrap();
+        let mut hits = [0usize; 10];
+        for _ in 0..10_000 {
+            let i = small.sample_index(5, &mut rng);
+            assert!(i <= 9, "{i}");
+            hits[i] += 1;
+        }
+        assert!(hits.iter().all(|&h| (850..1150).contains(&h)), "{hits:?}");
     }
 }

@@ -226,4 +226,48 @@ mod tests {
         n.normalize(&[1e9, -1e9], &mut out).unwrap();
         assert_eq!(out, [10.0, -10.0]);
     }
+
+    /// The normalizer against a two-pass mean and population standard deviation computed here,
+    /// and its floor for a constant coordinate.
+    #[test]
+    fn normalizes_by_the_two_pass_mean_and_population_std() {
+        let xs: Vec<[f64; 3]> = (0..40)
+            .map(|i| [(i as f64 * 0.37).sin() * 3.0 + 5.0, i as f64, 2.5])
+            .collect();
+        let mut stat = RunningStat::new(3);
+        xs.iter().for_each(|x| stat.push(x));
+        let n = xs.len() as f64;
+        let mean: Vec<f64> = (0..3)
+            .map(|i| xs.iter().map(|x| x[i]).sum::<f64>() / n)
+            .collect();
+        let sd: Vec<f64> = (0..3)
+            .map(|i| (xs.iter().map(|x| (x[i] - mean[i]).powi(2)).sum::<f64>() / n).sqrt())
+            .collect();
+        // Coordinate 1 is 0..39: mean 19.5, population variance (40² − 1) / 12.
+        assert!((mean[1] - 19.5).abs() < 1e-12);
+        assert!((sd[1] - (1599.0f64 / 12.0).sqrt()).abs() < 1e-12);
+        let norm = ObsNormalizer::from_stat(&stat, true, 5.0);
+        for i in 0..2 {
+            assert!((norm.mean[i] - mean[i]).abs() < 1e-12, "mean[{i}]");
+            assert!((norm.std[i] / sd[i] - 1.0).abs() < 1e-12, "std[{i}]");
+        }
+        // A constant coordinate keeps std 1 (no division by 0).
+        assert_eq!(norm.std[2], 1.0);
+        let raw = [6.0, 30.0, 2.5];
+        let mut out = [0.0; 3];
+        norm.normalize(&raw, &mut out).unwrap();
+        for i in 0..2 {
+            assert!(
+                (out[i] - (raw[i] - mean[i]) / sd[i]).abs() < 1e-12,
+                "out[{i}]"
+            );
+        }
+        assert_eq!(out[2], 0.0);
+        // Clipped at ±clip; disabled, the identity.
+        norm.normalize(&[1e6, -1e6, 2.5], &mut out).unwrap();
+        assert_eq!(out, [5.0, -5.0, 0.0]);
+        let off = ObsNormalizer::from_stat(&stat, false, 5.0);
+        off.normalize(&raw, &mut out).unwrap();
+        assert_eq!(out, raw);
+    }
 }

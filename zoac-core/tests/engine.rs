@@ -214,19 +214,24 @@ fn zoac_with_episode_long_segments_and_no_critic_is_es() {
     assert!(a.theta().iter().any(|&x| x != 0.0));
 }
 
+/// ZOAC learns to steer the mass: from the zero policy's ≈ −45 to above 10 in 300 iterations
+/// (38k steps; 15.3 when written, 21.9 after 400; steering straight to the target earns
+/// ≈ 35). Observation normalization is off: `Reach`'s constant third observation is the
+/// linear policy's bias, which normalization would zero (its std is 0).
 #[test]
 fn zoac_improves_the_return() {
     let mut c = zoac_config(3);
     c.eval_every = 0;
     c.eval_episodes = 10;
+    c.obs_norm.enabled = false;
     let mut t = Trainer::new(c, factory(), lin()).unwrap();
     let before: f64 = t.evaluate().unwrap().iter().sum::<f64>() / 10.0;
-    for _ in 0..60 {
+    for _ in 0..300 {
         t.iterate().unwrap();
     }
     let after: f64 = t.evaluate().unwrap().iter().sum::<f64>() / 10.0;
-    // Max return is 40 (reward 1 at the target every step); the zero policy stays put.
-    assert!(after > before + 10.0, "before {before}, after {after}");
+    assert!(before < -40.0, "the zero policy stays put: {before}");
+    assert!(after > 10.0, "before {before}, after {after}");
 }
 
 #[test]

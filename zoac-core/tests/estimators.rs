@@ -175,8 +175,8 @@ fn es_estimates_the_gradient_of_the_return() {
 #[test]
 fn zoac_estimates_the_segment_advantage_gradient() {
     let (n, lr) = (5usize, 0.005);
-    let (gamma, lambda) = (0.99, 0.95);
-    let c: f64 = (0..n).map(|k| (gamma * lambda as f64).powi(k as i32)).sum();
+    let (gamma, lambda): (f64, f64) = (0.99, 0.95);
+    let c: f64 = (0..n).map(|k| (gamma * lambda).powi(k as i32)).sum();
     let g = grad_r().map(|x| x * c);
     for use_critic in [false, true] {
         let config = base(Algorithm::Zoac(ZoacConfig {

@@ -90,7 +90,7 @@ fn seeded_resets_reproduce_and_differ_by_seed() {
     assert!(oa[27..].iter().all(|v| *v == 0.0));
     let q = &a.data().qpos()[3..7];
     let norm: f64 = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-    assert_ne!(norm, 1.0);
+    assert!((norm - 1.0).abs() > 1e-4, "quaternion norm {norm}");
 }
 
 #[test]
@@ -359,8 +359,25 @@ fn non_default_arguments_change_the_task() {
     .unwrap();
     let mut o = vec![0.0; 11];
     env.reset(Some(0), &mut o).unwrap();
+    let key = |env: &zoac_envs::mujoco::MujocoEnv<Hopper>, k: &str| {
+        let i = env.info_names().iter().position(|n| *n == k).unwrap();
+        env.info()[i]
+    };
+    let mut unpaid = 0;
     for _ in 0..300 {
         let s = env.step(&[1.0, -1.0, 1.0], &mut o).unwrap();
         assert!(!s.terminated);
+        // Unhealthy steps pay no healthy reward: the reward is forward + control alone.
+        let survive = key(&env, "reward_survive");
+        assert!(survive == 0.0 || survive == 1.0, "{survive}");
+        if survive == 0.0 {
+            unpaid += 1;
+            let parts = key(&env, "reward_forward") + key(&env, "reward_ctrl");
+            assert_eq!(s.reward, parts);
+        }
     }
+    assert!(
+        unpaid > 100,
+        "the hopper was unhealthy on {unpaid} of 300 steps"
+    );
 }

@@ -133,6 +133,10 @@ fn train(spec: &str, seed: u64, iters: usize) -> (f64, f64) {
 /// controller gains over doing nothing.
 const MARGIN: f64 = 15.0;
 
+/// The return every kind must reach (steering to the origin earns ≈ 39; on these seeds every
+/// kind ends at 35.4–39.5).
+const REACH: f64 = 33.0;
+
 #[test]
 fn every_kind_improves_with_zoac() {
     let mut failures = Vec::new();
@@ -150,13 +154,13 @@ fn every_kind_improves_with_zoac() {
         for seed in [1, 2] {
             let (before, after) = train(spec, seed, 60);
             eprintln!("{spec:>32} seed {seed}: return {before:6.2} -> {after:6.2}");
-            if after.is_nan() || after < before + MARGIN {
+            if after.is_nan() || after < before + MARGIN || after < REACH {
                 failures.push(format!("{spec} seed {seed}: {before:.2} -> {after:.2}"));
             }
         }
     }
     assert!(
         failures.is_empty(),
-        "no improvement of {MARGIN}: {failures:?}"
+        "no improvement of {MARGIN}, or below {REACH}: {failures:?}"
     );
 }

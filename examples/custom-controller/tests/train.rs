@@ -1,10 +1,11 @@
 //! The bang-bang controller learns MountainCarContinuous-v0 with ZOAC: from 0 (θ = 0 does
-//! nothing) to a return of at least 80 (reaching the flag is worth 100, minus 0.1 per step of
-//! full throttle) within 300k env steps.
+//! nothing) to the target return of 90 (reaching the flag is worth 100, minus 0.1 per step of
+//! full throttle) within 300k env steps; the README's seeds 0 and 1 get there at 51 805 and
+//! 213 819 steps.
 #![allow(clippy::unwrap_used)]
 
 use custom_controller::{BangBang, BangBangConfig};
-use zoac_core::{Algorithm, Env, RunLimits, TrainConfig, Trainer, ZoacConfig};
+use zoac_core::{Algorithm, Env, RunLimits, StopReason, TrainConfig, Trainer, ZoacConfig};
 use zoac_envs::classic::MountainCarContinuous;
 
 #[test]
@@ -37,11 +38,11 @@ fn bang_bang_learns_mountain_car() {
             target_return: Some(90.0),
             ..RunLimits::default()
         };
-        t.run(&limits, &mut []).unwrap();
+        let reason = t.run(&limits, &mut []).unwrap();
         let after = mean(t.evaluate().unwrap());
         assert!(
-            after >= 80.0,
-            "seed {seed}: {before} -> {after} after {} steps",
+            reason == StopReason::Target && after >= 90.0,
+            "seed {seed}: {before} -> {after} after {} steps ({reason:?})",
             t.env_steps()
         );
     }

@@ -338,14 +338,29 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::*;
 
+    /// The cost wraps θ into [−π, π): from θ = ±7 (and other angles), at rest, without torque,
+    /// the reward is −wrap(θ)², with wrap(±7) = ±(7 − 2π).
     #[test]
-    fn wrap_matches_floor_modulo() {
-        // ((x + π) mod 2π) − π lands in [−π, π) for negative and positive angles.
-        for x in [-7.0, -PI, -0.5, 0.0, 0.5, PI, 7.0, 100.0] {
-            let w = (x + PI).rem_euclid(2.0 * PI) - PI;
-            assert!((-PI..PI).contains(&w), "{x} -> {w}");
-            let turns = ((x - w) / (2.0 * PI)).round();
-            assert!((x - w - turns * 2.0 * PI).abs() < 1e-12);
+    fn the_cost_wraps_the_angle() {
+        let mut env = Pendulum::new(PendulumConfig::default()).unwrap();
+        let mut obs = [0.0; 3];
+        env.reset(Some(0), &mut obs).unwrap();
+        for (th, wrapped) in [
+            (7.0, 7.0 - 2.0 * PI),
+            (-7.0, -(7.0 - 2.0 * PI)),
+            (PI, -PI),
+            (-PI, -PI),
+            (0.5, 0.5),
+            (100.0, 100.0 - 32.0 * PI),
+        ] {
+            env.set_state([th, 0.0], &mut obs).unwrap();
+            let s = env.step(&[0.0], &mut obs).unwrap();
+            let want: f64 = -(wrapped * wrapped);
+            assert!(
+                (s.reward - want).abs() < 1e-12 * want.abs().max(1.0),
+                "θ = {th}: reward {} vs {want}",
+                s.reward
+            );
         }
     }
 
