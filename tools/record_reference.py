@@ -32,9 +32,11 @@ Per recording the script:
    stored in `meta.replay_from_state_bitwise_equal`. A one-step check (every step replayed from
    the state recorded before it) is stored in `meta.one_step_replay_bitwise_equal`.
 
-Besides the one recording per task that the spec describes (`<Id>.json`), two extra classic
-recordings exercise the branches random in-range actions never reach (`*.variant.json`, see
-VARIANTS below): out-of-range actions (clipping), a non-default kwarg, a short time limit, and
+Besides the one recording per task that the spec describes (`<Id>.json`), one extra recording
+per task exercises the branches random in-range actions and the default settings never reach
+(`*.variant.json`, see VARIANTS below): out-of-range actions (clipping; the MuJoCo tasks' costs
+on the raw action), non-default kwargs (the MuJoCo tasks' positions in the observation, no
+termination, other weights and ranges, observation parts left out), short time limits, and
 for MountainCarContinuous reaching the goal (termination, the +100 reward).
 
 Floats are written by Python's `repr` (shortest round-trip form); non-finite values would be
@@ -124,6 +126,81 @@ VARIANTS: list[dict[str, Any]] = [
         "actions": "feedback: a_k = float32(sign(obs_k[1]) * (1.3 if k even else 0.8)), "
         "sign(0) = +1, obs_k the obs before step k (reaches the goal; 1.3 is clipped)",
         "policy": mountain_car_pump,
+    },
+    # MuJoCo: the non-default settings (positions in the observation, no termination,
+    # other weights and ranges, observation parts left out, short time limits) and
+    # out-of-range actions.
+    {
+        "stem": "Hopper-v5.variant",
+        "env_id": "Hopper-v5",
+        "kwargs": {'exclude_current_positions_from_observation': False, 'terminate_when_unhealthy': False, 'forward_reward_weight': 1.5, 'ctrl_cost_weight': 0.002, 'healthy_reward': 0.5, 'healthy_z_range': (0.8, 2.0), 'healthy_angle_range': (-0.3, 0.3), 'max_episode_steps': 120},
+        "actions": "numpy.random.default_rng(1).uniform(1.5*low, 1.5*high, size=(n_steps, nu))"
+        ".astype(float32) (out-of-range actions: MuJoCo clamps ctrl, the costs see the raw action)",
+        "maker": random_actions(ACTION_SEED, 1.5),
+    },
+    {
+        "stem": "Walker2d-v5.variant",
+        "env_id": "Walker2d-v5",
+        "kwargs": {'exclude_current_positions_from_observation': False, 'terminate_when_unhealthy': False, 'healthy_z_range': (0.9, 2.5), 'healthy_angle_range': (-0.5, 0.5), 'ctrl_cost_weight': 0.01},
+        "actions": "numpy.random.default_rng(1).uniform(1.5*low, 1.5*high, size=(n_steps, nu))"
+        ".astype(float32) (out-of-range actions: MuJoCo clamps ctrl, the costs see the raw action)",
+        "maker": random_actions(ACTION_SEED, 1.5),
+    },
+    {
+        "stem": "HalfCheetah-v5.variant",
+        "env_id": "HalfCheetah-v5",
+        "kwargs": {'exclude_current_positions_from_observation': False, 'forward_reward_weight': 0.5, 'ctrl_cost_weight': 0.2},
+        "actions": "numpy.random.default_rng(1).uniform(1.5*low, 1.5*high, size=(n_steps, nu))"
+        ".astype(float32) (out-of-range actions: MuJoCo clamps ctrl, the costs see the raw action)",
+        "maker": random_actions(ACTION_SEED, 1.5),
+    },
+    {
+        "stem": "Ant-v5.variant",
+        "env_id": "Ant-v5",
+        "kwargs": {'exclude_current_positions_from_observation': False, 'include_cfrc_ext_in_observation': False, 'terminate_when_unhealthy': False, 'contact_cost_weight': 0.001, 'contact_force_range': (-0.5, 0.5), 'healthy_z_range': (0.3, 1.2), 'healthy_reward': 0.5},
+        "actions": "numpy.random.default_rng(1).uniform(1.5*low, 1.5*high, size=(n_steps, nu))"
+        ".astype(float32) (out-of-range actions: MuJoCo clamps ctrl, the costs see the raw action)",
+        "maker": random_actions(ACTION_SEED, 1.5),
+    },
+    {
+        "stem": "Humanoid-v5.variant",
+        "env_id": "Humanoid-v5",
+        "kwargs": {'exclude_current_positions_from_observation': False, 'include_cinert_in_observation': False, 'include_cvel_in_observation': False, 'terminate_when_unhealthy': False, 'contact_cost_range': (-1.0, 5.0), 'healthy_z_range': (1.1, 2.0)},
+        "actions": "numpy.random.default_rng(1).uniform(1.5*low, 1.5*high, size=(n_steps, nu))"
+        ".astype(float32) (out-of-range actions: MuJoCo clamps ctrl, the costs see the raw action)",
+        "maker": random_actions(ACTION_SEED, 1.5),
+    },
+    {
+        "stem": "Swimmer-v5.variant",
+        "env_id": "Swimmer-v5",
+        "kwargs": {'exclude_current_positions_from_observation': False, 'forward_reward_weight': 2.0, 'ctrl_cost_weight': 0.001},
+        "actions": "numpy.random.default_rng(1).uniform(1.5*low, 1.5*high, size=(n_steps, nu))"
+        ".astype(float32) (out-of-range actions: MuJoCo clamps ctrl, the costs see the raw action)",
+        "maker": random_actions(ACTION_SEED, 1.5),
+    },
+    {
+        "stem": "Reacher-v5.variant",
+        "env_id": "Reacher-v5",
+        "kwargs": {'reward_dist_weight': 2.0, 'reward_control_weight': 0.5, 'max_episode_steps': 30},
+        "actions": "numpy.random.default_rng(1).uniform(1.5*low, 1.5*high, size=(n_steps, nu))"
+        ".astype(float32) (out-of-range actions: MuJoCo clamps ctrl, the costs see the raw action)",
+        "maker": random_actions(ACTION_SEED, 1.5),
+    },
+    {
+        "stem": "InvertedPendulum-v5.variant",
+        "env_id": "InvertedPendulum-v5",
+        "kwargs": {'max_episode_steps': 100},
+        "actions": "numpy.random.default_rng(1).uniform(1.5*low, 1.5*high, size=(n_steps, nu))"
+        ".astype(float32) (out-of-range actions: MuJoCo clamps ctrl, the costs see the raw action)",
+        "maker": random_actions(ACTION_SEED, 1.5),
+    },
+    {
+        "stem": "InvertedDoublePendulum-v5.variant",
+        "env_id": "InvertedDoublePendulum-v5",
+        "kwargs": {'healthy_reward': 5.0},
+        "actions": "numpy.random.default_rng(1).uniform(1.5*low, 1.5*high, size=(n_steps, nu))"
+        ".astype(float32) (out-of-range actions: MuJoCo clamps ctrl, the costs see the raw action)",
+        "maker": random_actions(ACTION_SEED, 1.5),
     },
 ]
 

@@ -46,38 +46,47 @@ fn check(id: &str) {
 #[test]
 fn inverted_pendulum() {
     check("InvertedPendulum-v5");
+    check("InvertedPendulum-v5.variant");
 }
 #[test]
 fn inverted_double_pendulum() {
     check("InvertedDoublePendulum-v5");
+    check("InvertedDoublePendulum-v5.variant");
 }
 #[test]
 fn hopper() {
     check("Hopper-v5");
+    check("Hopper-v5.variant");
 }
 #[test]
 fn walker2d() {
     check("Walker2d-v5");
+    check("Walker2d-v5.variant");
 }
 #[test]
 fn half_cheetah() {
     check("HalfCheetah-v5");
+    check("HalfCheetah-v5.variant");
 }
 #[test]
 fn ant() {
     check("Ant-v5");
+    check("Ant-v5.variant");
 }
 #[test]
 fn swimmer() {
     check("Swimmer-v5");
+    check("Swimmer-v5.variant");
 }
 #[test]
 fn reacher() {
     check("Reacher-v5");
+    check("Reacher-v5.variant");
 }
 #[test]
 fn humanoid() {
     check("Humanoid-v5");
+    check("Humanoid-v5.variant");
 }
 
 #[test]
