@@ -106,7 +106,10 @@ impl<E: Env, P: Policy> Estimator<'_, E, P> {
             let (mut done, mut terminated) = (false, false);
             for _ in 0..segment_len {
                 self.policy.act(&s, &mut a)?;
+                crate::error::check_finite("action", &a)?;
                 let st = self.env.step(&a, &mut raw)?;
+                crate::error::check_finite("observation", &raw)?;
+                crate::error::check_finite("reward", &[st.reward])?;
                 rewards.push(st.reward); // s_0..=s_k, r_0..r_{k−1}
                 self.normalizer.normalize(&raw, &mut s)?;
                 states.extend_from_slice(&s);
@@ -120,6 +123,7 @@ impl<E: Env, P: Policy> Estimator<'_, E, P> {
             v.iter_mut().for_each(|x| *x = 0.0);
             if let Some(c) = critic.as_deref_mut() {
                 c.values(&states, &mut v[..=k])?; // V(s_0..=s_k); V = 0 without a critic
+                crate::error::check_finite("critic values", &v[..=k])?;
             }
             if terminated {
                 v[k] = 0.0;
@@ -170,7 +174,7 @@ pub fn es_variance_bound(
     d: usize,
 ) -> f64 {
     let s = sigma * (1.0 - gamma);
-    (1.0 - gamma.powi(steps as i32)).powi(2) * alpha * alpha * d as f64 / (n as f64 * s * s)
+    (1.0 - gamma.powf(steps as f64)).powi(2) * alpha * alpha * d as f64 / (n as f64 * s * s)
 }
 
 /// Theorem 1, Eq. 12: `((1 − γ^N) α + (1 − γ)(1 + γ^N) β)² d / (n H σ² (1 − γ)²)` for ZOAC with
@@ -186,9 +190,9 @@ pub fn zoac_variance_bound(
     sigma: f64,
     d: usize,
 ) -> f64 {
-    let (gn, s) = (gamma.powi(rollout_len as i32), sigma * (1.0 - gamma));
+    let (gn, s) = (gamma.powf(rollout_len as f64), sigma * (1.0 - gamma));
     ((1.0 - gn) * alpha + (1.0 - gamma) * (1.0 + gn) * beta).powi(2) * d as f64
-        / ((n * segments) as f64 * s * s)
+        / (n as f64 * segments as f64 * s * s)
 }
 
 #[cfg(test)]

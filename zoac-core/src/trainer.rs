@@ -732,6 +732,17 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         }
         if let Some(opt) = &ckpt.actor_opt {
             check_len("checkpoint actor optimizer", t.theta.len(), opt.dim())?;
+            let want = match &ckpt.config.algorithm {
+                Algorithm::Zoac(z) => Some(z.actor),
+                Algorithm::Es(e) => Some(e.optimizer),
+                Algorithm::Ars(_) => None,
+            };
+            if want.is_some_and(|w| w != *opt.config()) {
+                return Err(Error::CheckpointMismatch(format!(
+                    "the actor optimizer's settings {:?} are not the config's {want:?}",
+                    opt.config()
+                )));
+            }
         }
         let od = t.normalizer.dim();
         ckpt.obs_stat.validate(od)?;
@@ -1439,6 +1450,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             self.value_out.clear();
             self.value_out.resize(self.value_obs.len() / od.max(1), 0.0);
             critic.values(&self.value_obs, &mut self.value_out)?;
+            // A user's critic may return anything: named here, not as an advantage later.
+            check_finite("critic values", &self.value_out)?;
         }
         let mut first_row = 0usize;
         for w in &mut self.workers {

@@ -589,6 +589,13 @@ fn a_checkpoint_is_checked_before_it_is_resumed() {
         Some(zoac_core::optim::Adam::new(5, zoac_core::optim::AdamConfig::default()).unwrap());
     assert!(refused(bad).contains("actor optimizer"));
     let mut bad = ck.clone();
+    let other = zoac_core::optim::AdamConfig {
+        lr: 0.5,
+        ..zoac_core::optim::AdamConfig::default()
+    };
+    bad.actor_opt = Some(zoac_core::optim::Adam::new(6, other).unwrap());
+    assert!(refused(bad).contains("actor optimizer's settings"));
+    let mut bad = ck.clone();
     bad.best_theta = Some(vec![0.0; 5]);
     bad.best_normalizer = Some(ck.normalizer.clone());
     assert!(refused(bad).contains("best theta"));

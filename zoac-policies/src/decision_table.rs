@@ -151,11 +151,16 @@ impl DecisionTable {
                     "must be finite",
                 ));
             }
+            let more = input.thresholds.len() + 1;
             cells = cells
-                .checked_mul(input.thresholds.len() + 1)
+                .checked_mul(more)
                 .filter(|&c| c <= MAX_CELLS)
                 .ok_or_else(|| {
-                    PolicyError::invalid("inputs", inputs.len(), "too many cells (max 2^20)")
+                    PolicyError::invalid(
+                        "cells",
+                        format!("at least {}", cells.saturating_mul(more)),
+                        "too many cells (the product of thresholds + 1 over the inputs, max 2^20)",
+                    )
                 })?;
         }
         Ok(cells)
