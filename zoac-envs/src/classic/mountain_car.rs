@@ -266,6 +266,7 @@ impl MountainCarContinuous {
 
     fn try_reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> Result<(), EnvError> {
         check_len("obs", 2, obs.len())?;
+        self.started = false;
         if let Some(seed) = seed {
             self.rng = ZRng::seed_from_u64(seed);
         }
@@ -273,8 +274,10 @@ impl MountainCarContinuous {
         self.velocity = 0.0;
         self.f32_state = false;
         self.elapsed = 0;
-        self.started = true;
         self.write_obs(obs);
+        // Finite settings beyond the f32 range give an infinite float32 observation.
+        check_finite("reset observation (reset_low, reset_high)", obs)?;
+        self.started = true;
         Ok(())
     }
 
@@ -481,6 +484,18 @@ mod tests {
         assert!(e.contains("reset_low") && e.contains("-0.3"), "{e}");
         let c = MountainCarContinuousConfig::default().with_goal_velocity(f64::INFINITY);
         assert!(MountainCarContinuous::new(c).is_err());
+        // Finite start bounds beyond the f32 range: the reset reports the infinite float32
+        // observation, and no step follows.
+        let mut m = MountainCarContinuous::new(MountainCarContinuousConfig {
+            reset_low: -1e39,
+            reset_high: -1e39,
+            ..MountainCarContinuousConfig::default()
+        })
+        .unwrap();
+        let mut obs = [0.0; 2];
+        let e = m.reset(Some(0), &mut obs).unwrap_err().to_string();
+        assert!(e.contains("reset_low"), "{e}");
+        assert!(m.step(&[0.0], &mut obs).is_err());
     }
 
     #[test]

@@ -209,6 +209,7 @@ impl Pendulum {
 
     fn try_reset(&mut self, seed: Option<u64>, obs: &mut [f64]) -> Result<(), EnvError> {
         check_len("obs", 3, obs.len())?;
+        self.started = false;
         if let Some(seed) = seed {
             self.rng = ZRng::seed_from_u64(seed);
         }
@@ -216,8 +217,10 @@ impl Pendulum {
         self.theta = uniform(&mut self.rng, -x, x);
         self.theta_dot = uniform(&mut self.rng, -y, y);
         self.elapsed = 0;
-        self.started = true;
         self.write_obs(obs);
+        // Finite bounds near f64::MAX overflow the draw (or the float32 observation).
+        check_finite("reset observation (x_init, y_init)", obs)?;
+        self.started = true;
         Ok(())
     }
 
@@ -374,5 +377,15 @@ mod tests {
         };
         let e = Pendulum::new(c).unwrap_err().to_string();
         assert!(e.contains("y_init") && e.contains("-1"), "{e}");
+        // Finite bounds whose draw overflows: the reset reports it, and no step follows.
+        let mut p = Pendulum::new(PendulumConfig {
+            x_init: 1.7e308,
+            ..PendulumConfig::default()
+        })
+        .unwrap();
+        let mut obs = [0.0; 3];
+        let e = p.reset(Some(0), &mut obs).unwrap_err().to_string();
+        assert!(e.contains("x_init"), "{e}");
+        assert!(p.step(&[0.0], &mut obs).is_err());
     }
 }
