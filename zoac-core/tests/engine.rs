@@ -123,7 +123,16 @@ fn resumed_run_equals_uninterrupted() {
     if let Algorithm::Zoac(z) = &mut restarting.algorithm {
         z.restart_episodes = true;
     }
-    for (k, config) in [zoac_config(5), restarting, es_config(5, 0.005)]
+    let ars = TrainConfig {
+        algorithm: Algorithm::Ars(zoac_core::ArsConfig {
+            workers: 3,
+            directions: 4,
+            top_b: 2,
+            ..zoac_core::ArsConfig::default()
+        }),
+        ..es_config(5, 0.0)
+    };
+    for (k, config) in [zoac_config(5), restarting, es_config(5, 0.005), ars]
         .into_iter()
         .enumerate()
     {
