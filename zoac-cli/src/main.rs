@@ -256,7 +256,7 @@ fn run(cli: Cli) -> Result<()> {
                     CliError::invalid(
                         "--comm-timeout",
                         a.comm_timeout,
-                        "must be a positive number of seconds (at most about 1.8e19)",
+                        "must be a number of seconds from 1e-9 to about 1.8e19",
                     )
                 })?;
             let cluster = cluster::Cluster::start(timeout)?;

@@ -16,7 +16,8 @@ pub const METRICS: &str = "metrics.csv";
 pub const CHECKPOINT: &str = "checkpoint.json";
 /// `policy_final.json`: the policy at the end.
 pub const POLICY_FINAL: &str = "policy_final.json";
-/// `policy_best.json`: the policy at its best evaluation.
+/// `policy_best.json`: the policy at its best evaluation within the run's `steps` (the final policy
+/// when none is within them).
 pub const POLICY_BEST: &str = "policy_best.json";
 /// `summary.json`.
 pub const SUMMARY: &str = "summary.json";
@@ -164,7 +165,9 @@ pub struct Summary {
     /// `env_steps / wall_time_s`.
     pub steps_per_s: f64,
     /// Best mean evaluation return within the step budget (`steps`): the training
-    /// evaluations within it, and the final one when the run ended within it.
+    /// evaluations within it, and the final one when the run ended within it. When none is
+    /// within it (`eval_every = 0`, or a first evaluation past it), the final evaluation's,
+    /// and `best_env_steps` shows it is past the budget.
     pub best_eval_return: Option<f64>,
     /// Iteration of that evaluation (absent in summaries written before it was recorded).
     #[serde(default)]

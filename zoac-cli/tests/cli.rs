@@ -76,7 +76,8 @@ fn the_best_policy_is_the_best_evaluation_within_the_steps() {
     let d = scratch("best-within");
     let cfg = quick_config(&d, 6000, "");
     let run = d.join("run");
-    train(&cfg, &run, &[]);
+    // Seed 6: the final evaluation, past the steps, is the best of all (so the rule matters).
+    train(&cfg, &run, &["--seed", "6"]);
     let text = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
     let evals: Vec<(u64, u64, f64)> = text
         .lines()
@@ -99,6 +100,7 @@ fn the_best_policy_is_the_best_evaluation_within_the_steps() {
         .fold(evals[0], |b, e| if e.2 > b.2 { e } else { b });
     let s = json(&run.join("summary.json"));
     assert_eq!(s["env_steps"], 6400);
+    assert!(s["final_eval_return"].as_f64().unwrap() > best.2, "{s}");
     assert_eq!(s["best_eval_return"].as_f64(), Some(best.2), "{s}");
     assert_eq!(s["best_iteration"], best.0, "{s}");
     assert_eq!(s["best_env_steps"], best.1, "{s}");

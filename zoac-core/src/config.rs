@@ -370,9 +370,12 @@ impl ZoacConfig {
             .and_then(|x| x.checked_mul(self.rollout_len));
         if steps.is_none_or(|x| x > MAX_ITERATION_STEPS) {
             return Err(Error::invalid(
-                "segments",
-                self.segments,
-                "workers × segments × rollout_len (env steps per iteration) must be at most 2^26",
+                "workers × segments × rollout_len",
+                format!(
+                    "{} × {} × {}",
+                    self.workers, self.segments, self.rollout_len
+                ),
+                "env steps per iteration must be at most 2^26",
             ));
         }
         if let Some(b) = self.top_b
@@ -530,7 +533,10 @@ mod tests {
         bad(&|c| c.top_b = Some(10_000), "`top_b` = 10000");
         bad(&|c| c.critic.epochs = 0, "epochs");
         // Sizes whose product overflows, or would allocate without bound, are refused.
-        bad(&|c| c.segments = usize::MAX, "`segments`");
+        bad(
+            &|c| c.segments = usize::MAX,
+            "workers × segments × rollout_len",
+        );
         bad(&|c| c.segments = 1 << 20, "env steps per iteration");
         bad(
             &|c| c.critic.hidden = vec![65536, 65536],

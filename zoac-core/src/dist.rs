@@ -91,8 +91,24 @@ pub fn broadcast(comm: &dyn Comm, what: &'static str, bytes: &[u8]) -> Result<Ve
     let local = if comm.rank() == 0 { bytes } else { &[] };
     let (mut out, mut lens) = (Vec::new(), Vec::new());
     comm.all_gather(what, local, &mut out, &mut lens)?;
+    check_parts(what, comm.size(), out.len(), &lens)?;
     out.truncate(lens.first().copied().unwrap_or(0));
     Ok(out)
+}
+
+/// A [`Comm::all_gather`] result must hold one part per rank, covering its output exactly: a
+/// user's `Comm` that returns anything else is reported, not sliced out of range.
+pub(crate) fn check_parts(what: &str, size: usize, out_len: usize, lens: &[usize]) -> Result<()> {
+    let total = lens.iter().try_fold(0usize, |a, &l| a.checked_add(l));
+    if lens.len() == size && total == Some(out_len) {
+        return Ok(());
+    }
+    Err(Error::Distributed(format!(
+        "{what}: the all-gather returned {} parts of {} bytes in all for {size} ranks and \
+         {out_len} bytes of output",
+        lens.len(),
+        lens.iter().fold(0usize, |a, &l| a.saturating_add(l)),
+    )))
 }
 
 /// FNV-1a over bytes: the replicas' fingerprint (stable across builds and platforms).

@@ -131,8 +131,8 @@ impl<F: FnMut(&IterReport) -> Result<Control>> Observer for F {
 #[derive(Clone, Debug, Default)]
 pub struct RunLimits {
     /// Stop once this many training env steps are done. It is also the step budget of the
-    /// best evaluation ([`Trainer::set_best_budget`]): the last iteration overshoots it, and
-    /// an evaluation past it does not count toward [`Trainer::best`].
+    /// best evaluation during the run ([`Trainer::set_best_budget`]): the last iteration
+    /// overshoots it, and an evaluation past it does not count toward [`Trainer::best`].
     pub max_env_steps: Option<u64>,
     /// Stop after this many iterations (in total, counting resumed ones).
     pub max_iterations: Option<u64>,
@@ -892,7 +892,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// [`Trainer::best`] (`None`: all count, the default). A run's last iteration overshoots
     /// its step budget, so without this its final evaluation could be a "best" past the
     /// budget, which the paper's "max return within T steps" excludes. [`Trainer::run`] with
-    /// `max_env_steps` sets this to it.
+    /// `max_env_steps` uses that as the budget while it runs (and restores this setting when
+    /// it returns).
     pub fn set_best_budget(&mut self, budget: Option<u64>) {
         self.best_budget = budget;
     }
@@ -1030,19 +1031,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let t0 = Instant::now();
         self.comm
             .all_gather(what, &self.xbuf, &mut self.xout, &mut self.xlens)?;
-        // A `Comm` must return one part per rank, covering its output exactly.
-        if self.xlens.len() != self.comm.size()
-            || self.xlens.iter().try_fold(0usize, |a, &l| a.checked_add(l)) != Some(self.xout.len())
-        {
-            return Err(Error::Distributed(format!(
-                "{what}: the all-gather returned {} parts of {} bytes in all for {} ranks and \
-                 {} bytes of output",
-                self.xlens.len(),
-                self.xlens.iter().fold(0usize, |a, &l| a.saturating_add(l)),
-                self.comm.size(),
-                self.xout.len()
-            )));
-        }
+        crate::dist::check_parts(what, self.comm.size(), self.xout.len(), &self.xlens)?;
         self.comm_bytes += (self.xbuf.len() + self.xout.len()) as u64;
         self.comm_time_s += t0.elapsed().as_secs_f64();
         Ok(())
@@ -1676,9 +1665,23 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             return Err(Error::invalid("target_return", t, "must be a number"));
         }
         let start = Instant::now();
+        // The step budget is the best's budget while this call runs (restored after it).
+        let outer_budget = self.best_budget;
         if limits.max_env_steps.is_some() {
             self.best_budget = limits.max_env_steps;
         }
+        let reason = self.run_loop(limits, observers, start);
+        self.best_budget = outer_budget;
+        reason
+    }
+
+    /// [`Trainer::run`]'s loop, with the best's budget already set.
+    fn run_loop(
+        &mut self,
+        limits: &RunLimits,
+        observers: &mut [&mut dyn Observer],
+        start: Instant,
+    ) -> Result<StopReason> {
         let mut observer_stop = false;
         let reason = loop {
             if let Some(s) = limits.max_env_steps

@@ -132,10 +132,13 @@ fn resumed_run_equals_uninterrupted() {
         }),
         ..es_config(5, 0.0)
     };
-    for (k, config) in [zoac_config(5), restarting, es_config(5, 0.005), ars]
+    for (k, mut config) in [zoac_config(5), restarting, es_config(5, 0.005), ars]
         .into_iter()
         .enumerate()
     {
+        // Evaluated every other iteration, so the best policy and its origin carry over too.
+        config.eval_every = 2;
+        config.eval_episodes = 3;
         let mut full = Trainer::new(config.clone(), factory(), lin()).unwrap();
         for _ in 0..6 {
             full.iterate().unwrap();
@@ -181,6 +184,7 @@ fn resumed_run_equals_uninterrupted() {
         assert_eq!(resumed.critic(), full.critic());
         assert_eq!(resumed.env_steps(), full.env_steps());
         // The best evaluation and where it was taken carry over too.
+        assert!(full.best_at().is_some());
         assert_eq!(resumed.best(), full.best());
         assert_eq!(resumed.best_at(), full.best_at());
         std::fs::remove_dir_all(&dir).ok();
@@ -538,7 +542,8 @@ fn the_best_is_the_best_evaluation_within_the_step_budget() {
             ..RunLimits::default()
         };
         t.run(&limits, &mut [&mut log]).unwrap();
-        assert_eq!(t.best_budget(), Some(budget));
+        // The run's budget applied while it ran; the trainer's own setting (none) is back.
+        assert_eq!(t.best_budget(), None);
         let last = log.0.last().unwrap();
         assert!(last.env_steps >= budget && last.eval_return.is_some());
         let (ret, iteration, env_steps) = best_of(&log.0, budget);

@@ -1,7 +1,8 @@
 //! Replays every committed reference (Gymnasium 1.4.0 + MuJoCo 3.17.0) in both modes, bit for
 //! bit over all 200 steps: observations, rewards, qpos/qvel after each step, every numeric info
 //! value of the reset and of every step; flags identical, our info keys equal to the recorded
-//! ones.
+//! ones. With a libmujoco other than the wheel's (a user's own build, `ZOAC_OWN_MUJOCO=1`),
+//! the one-step mode within 1e-12 / 1e-6 relative.
 #![cfg(feature = "mujoco")]
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -23,13 +24,41 @@ fn recorded_info_values(id: &str) -> usize {
     steps + r.init.info.as_ref().map_or(0, |i| i.0.len())
 }
 
+/// Whether the linked libmujoco is the Gymnasium wheel's, which `scripts/setup-mujoco.sh`
+/// installs (and checks by sha256) under `third_party/`; a user's own MuJoCo build
+/// (`MUJOCO_DYNAMIC_LINK_DIR` elsewhere) may differ from it by an ulp.
+fn wheel_library() -> bool {
+    let Some(dir) = option_env!("MUJOCO_DYNAMIC_LINK_DIR") else {
+        return false;
+    };
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let wheel = root
+        .join("third_party/mujoco/lib/libmujoco.so.3.17.0")
+        .canonicalize();
+    let linked = PathBuf::from(dir)
+        .join("libmujoco.so.3.17.0")
+        .canonicalize();
+    wheel.is_ok() && wheel.ok() == linked.ok()
+}
+
 fn check(id: &str) {
+    let exact = wheel_library();
     for mode in [Mode::Trajectory, Mode::OneStep] {
         let r = replay_file(&fixture(id), mode).unwrap();
         assert_eq!(r.steps, 200, "{r}");
-        // The pinned libmujoco is the one Gymnasium's `mujoco` wheel ships, and our rewards
-        // emulate numpy's arithmetic, so the spec's §7.2 asks for the bits: observations,
-        // rewards, info values and the qpos/qvel state after every step exactly equal.
+        if !exact {
+            // Another libmujoco build: the spec's §7.3 one-step mode, within an ulp's reach
+            // (trajectories from it drift apart over contact-rich steps).
+            if mode == Mode::OneStep {
+                assert!(r.passes(1e-12, 1e-6), "{r}");
+            } else {
+                eprintln!("{id}: not the wheel's libmujoco, trajectory mode: {r}");
+            }
+            continue;
+        }
+        // The wheel's libmujoco, and rewards that emulate numpy's arithmetic: the spec's
+        // §7.2 asks for the bits. Observations, rewards, info values and the qpos/qvel state
+        // after every step exactly equal.
         assert!(
             r.passes(0.0, 0.0),
             "{r}\n{:?}\n{:?}",
@@ -40,6 +69,19 @@ fn check(id: &str) {
         // Gymnasium's info, bit for bit, every recorded value compared.
         assert_eq!(r.info_bit_mismatches, 0, "{r}");
         assert_eq!(r.info_values, recorded_info_values(id), "{r}");
+    }
+}
+
+/// This machine links the wheel's library (the default set-up), so the exact checks ran.
+#[test]
+fn the_default_setup_links_the_wheels_library() {
+    if std::env::var_os("ZOAC_OWN_MUJOCO").is_none() {
+        assert!(
+            wheel_library(),
+            "MUJOCO_DYNAMIC_LINK_DIR = {:?} is not the wheel's library; set ZOAC_OWN_MUJOCO=1 \
+             when that is intended",
+            option_env!("MUJOCO_DYNAMIC_LINK_DIR")
+        );
     }
 }
 
