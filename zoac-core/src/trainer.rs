@@ -481,6 +481,8 @@ fn run_episode_recorded<E: Env + ?Sized, P: Policy + ?Sized>(
 /// Trains a policy `P` on tasks from factory `F` with ZOAC, ES or ARS; `C` is the critic.
 pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     config: TrainConfig,
+    /// `config.algorithm`, shared with each iteration without a copy.
+    algorithm: Arc<Algorithm>,
     factory: F,
     template: P,
     theta: Vec<f64>,
@@ -683,6 +685,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             value_out: Vec::new(),
             pending_fit: None,
             flushed_loss: None,
+            algorithm: Arc::new(config.algorithm.clone()),
             config,
             factory,
             template: policy,
@@ -847,6 +850,16 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             wall_time_s: self.wall_time_s(),
             flushed_loss: self.flushed_loss,
         })
+    }
+
+    /// The normalizer, moved out (an empty one left in its place, which allocates nothing)
+    /// while a rollout borrows it; the caller puts it back.
+    fn take_normalizer(&mut self) -> ObsNormalizer {
+        let (enabled, clip) = (self.normalizer.enabled, self.normalizer.clip);
+        std::mem::replace(
+            &mut self.normalizer,
+            ObsNormalizer::identity(0, enabled, clip),
+        )
     }
 
     /// The configuration.
@@ -1227,10 +1240,12 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let t0 = Instant::now();
         self.comm_bytes = 0;
         self.comm_time_s = 0.0;
-        let (grad_norm, critic_loss) = match self.config.algorithm.clone() {
-            Algorithm::Zoac(z) => self.iterate_zoac(&z)?,
-            Algorithm::Es(e) => (self.iterate_es(&e)?, None),
-            Algorithm::Ars(a) => (self.iterate_ars(&a)?, None),
+        // The settings, shared rather than copied (the critic's layer list would allocate).
+        let algorithm = Arc::clone(&self.algorithm);
+        let (grad_norm, critic_loss) = match &*algorithm {
+            Algorithm::Zoac(z) => self.iterate_zoac(z)?,
+            Algorithm::Es(e) => (self.iterate_es(e)?, None),
+            Algorithm::Ars(a) => (self.iterate_ars(a)?, None),
         };
         check_finite("parameters", &self.theta)?;
         // Observation statistics: merged in worker order, frozen for the next iteration.
@@ -1358,7 +1373,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         // 1. Rollouts with timestep-wise perturbation.
         let store_obs = z.use_critic;
         let theta = std::mem::take(&mut self.theta);
-        let normalizer = self.normalizer.clone();
+        // Moved out for the rollouts (no copy per iteration), moved back right after them.
+        let normalizer = self.take_normalizer();
         let ctx = RolloutCtx {
             seed: self.config.seed,
             iteration: self.iteration,
@@ -1413,6 +1429,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             (fit, res)
         };
         self.theta = theta;
+        self.normalizer = normalizer;
         res?;
         let critic_loss = fit?.or(self.flushed_loss.take());
 
@@ -1565,7 +1582,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         directions: usize,
     ) -> Result<()> {
         let theta = std::mem::take(&mut self.theta);
-        let normalizer = self.normalizer.clone();
+        // Moved out for the rollouts (no copy per iteration), moved back right after them.
+        let normalizer = self.take_normalizer();
         let ctx = RolloutCtx {
             seed: self.config.seed,
             iteration: self.iteration,
@@ -1586,6 +1604,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             2 * Self::directions_of(directions, n, w)
         });
         self.theta = theta;
+        self.normalizer = normalizer;
         res?;
         self.seg_index.clear();
         self.seg_sign.clear();
