@@ -286,12 +286,18 @@ fn configs_validate_and_round_trip() {
     };
     let e = Hopper::factory(bad).unwrap_err();
     assert!(e.to_string().contains("healthy_z_range"), "{e}");
-    let e = Ant::factory(AntConfig {
-        main_body: 99,
-        ..Default::default()
-    })
-    .unwrap_err();
-    assert!(e.to_string().contains("main_body"), "{e}");
+    for bad in [
+        zoac_envs::mujoco::BodyRef::Id(99),
+        "no_such_body".into(),
+        "tor\0so".into(),
+    ] {
+        let e = Ant::factory(AntConfig {
+            main_body: bad.clone(),
+            ..Default::default()
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("main_body"), "{bad:?}: {e}");
+    }
     let e = Walker2d::factory(Walker2dConfig {
         frame_skip: 0,
         ..Default::default()
@@ -380,4 +386,43 @@ fn non_default_arguments_change_the_task() {
         unpaid > 100,
         "the hopper was unhealthy on {unpaid} of 300 steps"
     );
+}
+
+/// Gymnasium's `main_body: int | str`: the torso by name is the torso by id, step for step, and
+/// a config reads either form.
+#[test]
+fn ant_main_body_by_name_or_id() {
+    let run = |body: zoac_envs::mujoco::BodyRef| {
+        let mut env = Ant::factory(AntConfig {
+            main_body: body,
+            ..Default::default()
+        })
+        .unwrap()
+        .make_env()
+        .unwrap();
+        let mut o = vec![0.0; 105];
+        env.reset(Some(3), &mut o).unwrap();
+        let mut out = Vec::new();
+        for k in 0..30 {
+            let a: Vec<f64> = (0..8).map(|i| ((k * 8 + i) as f64 * 0.37).sin()).collect();
+            let s = env.step(&a, &mut o).unwrap();
+            out.push((s.reward, env.info().to_vec()));
+        }
+        out
+    };
+    let by_id = run(1.into());
+    assert_eq!(run("torso".into()), by_id);
+    // Another body (a foot: body 2, the first leg body, sits at the torso's origin) gives
+    // another forward reward.
+    assert_ne!(run(13.into()), by_id);
+    for (json, want) in [
+        (
+            r#"{"main_body": "torso"}"#,
+            zoac_envs::mujoco::BodyRef::from("torso"),
+        ),
+        (r#"{"main_body": 1}"#, 1.into()),
+    ] {
+        let c: AntConfig = serde_json::from_str(json).unwrap();
+        assert_eq!(c.main_body, want);
+    }
 }

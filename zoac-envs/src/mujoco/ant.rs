@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 /// | `ctrl_cost_weight` | 0.5 | weight of Σ action² |
 /// | `contact_cost_weight` | 5e-4 | weight of Σ clip(cfrc_ext)² |
 /// | `healthy_reward` | 1.0 | reward per step while healthy |
-/// | `main_body` | 1 | body id whose (lagged) `xpos` gives the velocity (1 = torso) |
+/// | `main_body` | 1 | body (id, or name as `"torso"`) whose (lagged) `xpos` gives the velocity (1 = torso) |
 /// | `terminate_when_unhealthy` | true | end the episode when unhealthy |
 /// | `healthy_z_range` | (0.2, 1.0) | **closed** interval for the torso height `qpos[2]` |
 /// | `contact_force_range` | (-1, 1) | clip range of the contact forces |
@@ -45,8 +45,8 @@ pub struct AntConfig {
     pub contact_cost_weight: f64,
     /// Healthy reward.
     pub healthy_reward: f64,
-    /// Body whose position gives the velocity.
-    pub main_body: usize,
+    /// Body whose position gives the velocity: an id or a name (Gymnasium's `int | str`).
+    pub main_body: BodyRef,
     /// Terminate when unhealthy.
     pub terminate_when_unhealthy: bool,
     /// Healthy z range (closed).
@@ -73,7 +73,7 @@ impl Default for AntConfig {
             ctrl_cost_weight: 0.5,
             contact_cost_weight: 5e-4,
             healthy_reward: 1.0,
-            main_body: 1,
+            main_body: BodyRef::Id(1),
             terminate_when_unhealthy: true,
             healthy_z_range: (0.2, 1.0),
             contact_force_range: (-1.0, 1.0),
@@ -131,6 +131,58 @@ pub struct Ant {
     nq: usize,
     nv: usize,
     nbody: usize,
+    /// `config.main_body` resolved in the model.
+    main_body: usize,
+}
+
+/// A body of the model, by id or by name (a config's `main_body = 1` or `main_body = "torso"`).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum BodyRef {
+    /// The body's id (`0` is the world).
+    Id(usize),
+    /// The body's name in the XML model.
+    Name(String),
+}
+
+impl From<usize> for BodyRef {
+    fn from(id: usize) -> Self {
+        BodyRef::Id(id)
+    }
+}
+
+impl From<&str> for BodyRef {
+    fn from(name: &str) -> Self {
+        BodyRef::Name(name.to_string())
+    }
+}
+
+impl std::fmt::Display for BodyRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BodyRef::Id(id) => write!(f, "{id}"),
+            BodyRef::Name(name) => write!(f, "{name:?}"),
+        }
+    }
+}
+
+/// The id of `body` in `m`.
+fn body_id(body: &BodyRef, m: &MjModel, nbody: usize) -> Result<usize, EnvError> {
+    let id = match body {
+        BodyRef::Id(id) => Some(*id).filter(|&id| id < nbody),
+        // A NUL byte cannot be in a MuJoCo name (and mujoco-rs would panic on it).
+        BodyRef::Name(name) if name.contains('\0') => None,
+        BodyRef::Name(name) => {
+            m.name_to_id(mujoco_rs::wrappers::mj_model::MjtObjBase::mjOBJ_BODY, name)
+        }
+    };
+    id.ok_or_else(|| {
+        EnvError::invalid(
+            "main_body",
+            body,
+            "must be a body id below nbody or the name of a body of the model",
+        )
+    })
 }
 
 task_constructors!(Ant, AntConfig);
@@ -174,18 +226,13 @@ impl Task for Ant {
         let (nq, nv, nbody) = (size(m.nq()), size(m.nv()), size(m.nbody()));
         need(Self::ID, &c.xml_file, "nq", nq, 3)?;
         need(Self::ID, &c.xml_file, "nbody", nbody, 2)?;
-        if c.main_body >= nbody {
-            return Err(EnvError::invalid(
-                "main_body",
-                c.main_body,
-                "must be a body id below nbody",
-            ));
-        }
+        let main_body = body_id(&c.main_body, m, nbody)?;
         Ok(Ant {
             config: c.clone(),
             nq,
             nv,
             nbody,
+            main_body,
         })
     }
     fn obs_dim(&self) -> usize {
@@ -203,11 +250,7 @@ impl Task for Ant {
         self.nq - skip + self.nv + cf
     }
     fn vel_pos(&self, d: &Data) -> [f64; 2] {
-        let p = d
-            .xpos()
-            .get(self.config.main_body)
-            .copied()
-            .unwrap_or([0.0; 3]);
+        let p = d.xpos().get(self.main_body).copied().unwrap_or([0.0; 3]);
         [p[0], p[1]]
     }
     fn observe(&self, d: &Data, obs: &mut [f64]) {

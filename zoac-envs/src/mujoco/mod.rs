@@ -98,7 +98,7 @@ mod reacher;
 mod swimmer;
 mod walker2d;
 
-pub use ant::{Ant, AntConfig};
+pub use ant::{Ant, AntConfig, BodyRef};
 pub use env::{MujocoEnv, MujocoFactory, Task};
 pub use half_cheetah::{HalfCheetah, HalfCheetahConfig};
 pub use hopper::{Hopper, HopperConfig};
