@@ -411,6 +411,8 @@ fn run_episode_recorded<E: Env + ?Sized, P: Policy + ?Sized>(
 ) -> Result<(f64, usize)> {
     let (od, ad) = (env.obs_dim(), env.act_dim());
     check_len("normalizer", od, normalizer.dim())?;
+    // A public entry point: a std of 0 or a NaN mean would make every observation NaN.
+    normalizer.validate()?;
     if !(noise.obs_std.is_finite() && noise.obs_std >= 0.0) {
         return Err(Error::invalid(
             "obs_std",

@@ -502,6 +502,27 @@ fn a_task_without_a_time_limit_trains_but_is_not_evaluated() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("max_steps") && e.contains("50"), "{e}");
+    // Bad episode settings are named: negative or unseeded observation noise, a std of 0.
+    let mut env = Reach::new(40);
+    let episode = |env: &mut Reach, norm: &zoac_core::ObsNormalizer, obs_std: f64| {
+        let mut still = common::Lin { w: vec![0.0; 6] };
+        let noise = zoac_core::trainer::EpisodeNoise { obs_std, rng: None };
+        zoac_core::trainer::run_episode(env, &mut still, norm, 1, 50, noise)
+            .map_err(|e| e.to_string())
+    };
+    assert!(episode(&mut env, &norm, 0.0).is_ok());
+    for (std, want) in [
+        (-0.1, "obs_std"),
+        (f64::NAN, "obs_std"),
+        (0.1, "needs an RNG"),
+    ] {
+        let e = episode(&mut env, &norm, std).unwrap_err();
+        assert!(e.contains(want), "{std}: {e}");
+    }
+    let mut zero = zoac_core::ObsNormalizer::identity(3, true, 10.0);
+    zero.std[1] = 0.0;
+    let e = episode(&mut env, &zero, 0.0).unwrap_err();
+    assert!(e.contains("normalizer.std"), "{e}");
 }
 
 /// `run` with a step budget keeps the best evaluation within it: the last iteration overshoots
