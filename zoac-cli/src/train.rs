@@ -434,14 +434,18 @@ fn run_one(
         ))
     };
     if !quiet {
+        let at = best_at
+            .map(|o| format!(" (iteration {}, at {} steps)", o.iteration, o.env_steps))
+            .unwrap_or_default();
         println!(
-            "{}: {} iterations, {} steps in {:.1} s ({:.0} steps/s); final eval return {:.2}, best {:.2}",
+            "{}: {} iterations, {} steps in {:.1} s ({:.0} steps/s); final eval return {:.2}, best within {} steps {:.2}{at}",
             dir.display(),
             summary.iterations,
             summary.env_steps,
             summary.wall_time_s,
             summary.steps_per_s,
             final_eval,
+            cfg.steps,
             best_eval
         );
     }
