@@ -35,43 +35,61 @@ pub struct BoxSpace {
     pub high: Vec<f64>,
 }
 
-/// Bounds as JSON numbers, with `"inf"`, `"-inf"` (and `"nan"`, which validation refuses) for
-/// the values JSON cannot hold; serde_json would write them as `null` and not read them back.
-mod bounds_serde {
-    use serde::de::Error as _;
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+/// A number that may be infinite, as serde sees it: a JSON/TOML number when finite, else the
+/// string `"inf"`, `"-inf"` or `"nan"` (JSON cannot hold them; serde_json would write `null` and
+/// not read it back). Reading also takes `"infinity"`, `"+inf"` and numeric strings. Shared by
+/// [`BoxSpace`] and the task configs' ranges (zoac-envs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExtendedF64(pub f64);
 
-    #[derive(Serialize, Deserialize)]
-    #[serde(untagged)]
-    enum Bound {
-        Number(f64),
-        Text(String),
+impl Serialize for ExtendedF64 {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self.0 {
+            x if x.is_finite() => s.serialize_f64(x),
+            x if x > 0.0 => s.serialize_str("inf"),
+            x if x < 0.0 => s.serialize_str("-inf"),
+            _ => s.serialize_str("nan"),
+        }
     }
+}
+
+impl<'de> Deserialize<'de> for ExtendedF64 {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Num {
+            F(f64),
+            S(String),
+        }
+        match Num::deserialize(d)? {
+            Num::F(v) => Ok(ExtendedF64(v)),
+            Num::S(s) => match s.trim().to_ascii_lowercase().as_str() {
+                "inf" | "+inf" | "infinity" | "+infinity" => Ok(ExtendedF64(f64::INFINITY)),
+                "-inf" | "-infinity" => Ok(ExtendedF64(f64::NEG_INFINITY)),
+                other => other.parse::<f64>().map(ExtendedF64).map_err(|_| {
+                    serde::de::Error::custom(format!(
+                        "expected a number or \"inf\"/\"-inf\", got {s:?}"
+                    ))
+                }),
+            },
+        }
+    }
+}
+
+/// `Vec<f64>` as [`ExtendedF64`]s (`#[serde(with = "bounds_serde")]`).
+mod bounds_serde {
+    use super::ExtendedF64;
+    use serde::{Deserialize, Deserializer, Serializer};
 
     pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
-        s.collect_seq(v.iter().map(|&x| match x {
-            x if x.is_finite() => Bound::Number(x),
-            x if x.is_nan() => Bound::Text("nan".into()),
-            x if x > 0.0 => Bound::Text("inf".into()),
-            _ => Bound::Text("-inf".into()),
-        }))
+        s.collect_seq(v.iter().map(|&x| ExtendedF64(x)))
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-        Vec::<Bound>::deserialize(d)?
+        Ok(Vec::<ExtendedF64>::deserialize(d)?
             .into_iter()
-            .map(|b| match b {
-                Bound::Number(x) => Ok(x),
-                Bound::Text(t) => match t.as_str() {
-                    "inf" => Ok(f64::INFINITY),
-                    "-inf" => Ok(f64::NEG_INFINITY),
-                    "nan" => Ok(f64::NAN),
-                    _ => Err(D::Error::custom(format!(
-                        "bound {t:?}: expected a number, \"inf\" or \"-inf\""
-                    ))),
-                },
-            })
-            .collect()
+            .map(|x| x.0)
+            .collect())
     }
 }
 

@@ -346,8 +346,8 @@ fn infinite_action_bounds_save_and_load() {
     // A bound that is neither a number nor ±inf is refused, by name.
     let text = std::fs::read_to_string(dir.join("linear.json")).unwrap();
     let path = dir.join("bad.json");
-    std::fs::write(&path, text.replacen("\"-inf\"", "\"-infinity\"", 1)).unwrap();
+    std::fs::write(&path, text.replacen("\"-inf\"", "\"minus-inf\"", 1)).unwrap();
     let msg = SavedPolicy::load(&path).unwrap_err().to_string();
-    assert!(msg.contains("-infinity"), "{msg}");
+    assert!(msg.contains("minus-inf"), "{msg}");
     std::fs::remove_dir_all(&dir).ok();
 }
