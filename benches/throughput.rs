@@ -33,7 +33,10 @@
 //!    the same threads, raw physics for its env steps and its critic flops at G's product. The
 //!    ratios come from times taken within a second of each other, so a host whose speed
 //!    changes from minute to minute (the shared VMs here) slows both sides alike; 1–5 take
-//!    the best of rounds minutes apart, which such a host can skew either way.
+//!    the best of rounds minutes apart, which such a host can skew either way. Beside them:
+//!    the raw physics' slowest thread (what physics alone gives with an iteration's barrier),
+//!    the VM's stolen CPU during the iterations (`/proc/stat`), and the ratios over the
+//!    iterations with none stolen.
 //!
 //! Also reported to show where the time goes: the same training without a critic
 //! (`use_critic = false`, rollouts + actor step only), the critic's `values` and `fit` on one
@@ -637,11 +640,21 @@ const PAIRED_ITERS: usize = 60;
 /// One iteration of the paired measurement on one pool: wall seconds of the training
 /// iteration, then of raw physics for the same env steps (replayed training episodes, resets
 /// untimed) and of the same critic flops (F × steps) at G's product, on the same threads.
+///
+/// `raw_slowest` is the same burst's slowest thread (its timed seconds): what the physics
+/// alone takes when the threads must all finish, as an iteration's do, before the next part
+/// starts. `steal` and `jiffies` are the VM's stolen and total CPU jiffies (all CPUs,
+/// `/proc/stat`) during the training iteration.
 #[derive(Clone, Copy, Debug, Default)]
 struct PairedIter {
     e2e: f64,
     raw: f64,
+    raw_slowest: f64,
     gemm: f64,
+    steal: f64,
+    jiffies: f64,
+    /// Stolen jiffies from the iteration's start to its bursts' end.
+    steal_with_bursts: f64,
 }
 
 /// The paired measurement of one case on one thread count.
@@ -678,7 +691,8 @@ fn spread(mut xs: Vec<f64>, f: impl Fn(f64) -> String) -> String {
 }
 
 /// Wall seconds for `steps` env steps of raw physics split over the pool's threads (all at
-/// once, one `MjData` each): `steps / Σ_threads rate`, the same aggregate as `raw_replay`.
+/// once, one `MjData` each): `steps / Σ_threads rate`, the same aggregate as `raw_replay`;
+/// and the slowest thread's timed seconds for its share.
 fn raw_burst(
     pool: &ThreadPool,
     datas: &[Mutex<Data>],
@@ -687,19 +701,47 @@ fn raw_burst(
     seed: u64,
     nu: usize,
     frame_skip: usize,
-) -> f64 {
+) -> (f64, f64) {
     let threads = pool.current_num_threads();
-    let rates = pool.broadcast(|ctx| {
+    let runs = pool.broadcast(|ctx| {
         let i = ctx.index();
         let Some(Ok(mut data)) = datas.get(i).map(|d| d.lock()) else {
-            return 0.0;
+            return (0.0, 0.0);
         };
         let share = steps / threads + usize::from(i < steps % threads);
         let mut rng = ZRng::seed_from_u64(seed * 1000 + i as u64);
         let (done, busy) = replay_steps(&mut data, episodes, &mut rng, share, nu, frame_skip);
-        if done == 0 { 0.0 } else { done as f64 / busy }
+        if done == 0 {
+            (0.0, busy)
+        } else {
+            (done as f64 / busy, busy)
+        }
     });
-    steps as f64 / rates.iter().sum::<f64>()
+    let slowest = runs.iter().map(|r| r.1).fold(0.0, f64::max);
+    (
+        steps as f64 / runs.iter().map(|r| r.0).sum::<f64>(),
+        slowest,
+    )
+}
+
+/// The all-CPU jiffy counters of `/proc/stat`: user nice system idle iowait irq softirq steal …
+fn proc_stat_cpu() -> Option<Vec<f64>> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    Some(
+        stat.lines()
+            .next()?
+            .split_whitespace()
+            .skip(1)
+            .filter_map(|x| x.parse().ok())
+            .collect(),
+    )
+}
+
+/// The VM's stolen and total CPU jiffies so far, all CPUs (`/proc/stat`); NaN if unknown.
+fn steal_jiffies() -> (f64, f64) {
+    proc_stat_cpu()
+        .and_then(|v| Some((*v.get(7)?, v.iter().take(8).sum())))
+        .unwrap_or((f64::NAN, f64::NAN))
 }
 
 /// Wall seconds for `flops` of products split over the pool's threads (all at once, each on
@@ -800,12 +842,23 @@ where
             ) else {
                 continue;
             };
+            let (steal0, jiffies0) = steal_jiffies();
             let t = Instant::now();
             let steps = pool.install(|| trainer.iterate())?.iter_steps as usize;
             let e2e = t.elapsed().as_secs_f64();
-            let raw = raw_burst(pool, d, episodes, steps, k as u64, nu, frame_skip);
+            let (steal1, jiffies1) = steal_jiffies();
+            let (raw, raw_slowest) = raw_burst(pool, d, episodes, steps, k as u64, nu, frame_skip);
             let gemm = gemm_burst(pool, ops, product.1, flops_per_step * steps as f64);
-            o.iters.push(PairedIter { e2e, raw, gemm });
+            let (steal2, _) = steal_jiffies();
+            o.iters.push(PairedIter {
+                steal_with_bursts: steal2 - steal0,
+                e2e,
+                raw,
+                raw_slowest,
+                gemm,
+                steal: steal1 - steal0,
+                jiffies: jiffies1 - jiffies0,
+            });
         }
     }
     Ok(out)
@@ -843,15 +896,7 @@ struct CpuSample {
 
 impl CpuSample {
     fn now() -> Option<CpuSample> {
-        let stat = std::fs::read_to_string("/proc/stat").ok()?;
-        let v: Vec<f64> = stat
-            .lines()
-            .next()?
-            .split_whitespace()
-            .skip(1)
-            .filter_map(|x| x.parse().ok())
-            .collect();
-        // user nice system idle iowait irq softirq steal
+        let v = proc_stat_cpu()?;
         let total: f64 = v.iter().take(8).sum();
         let idle = v.get(3)? + v.get(4)?;
         let me = std::fs::read_to_string("/proc/self/stat").ok()?;
@@ -1226,9 +1271,9 @@ fn table_paired(rows: &[Paired]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| case | thr | iterations | e2e / limit, all | per iteration: median (quartiles) | e2e 2t/1t, all | per iteration: median (quartiles) | raw physics 2t/1t, all |"
+        "| case | thr | iterations | e2e / limit, all | per iteration: median (quartiles) | e2e 2t/1t, all | per iteration: median (quartiles) | raw physics 2t/1t, all | raw 2t/1t, slowest thread | stolen CPU during iterations | iterations with none stolen: count, e2e / limit, e2e 2t/1t |"
     );
-    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
     let times = |x: f64| format!("{x:.2}×");
     let sum = |p: &Paired, f: fn(&PairedIter) -> f64| p.iters.iter().map(f).sum::<f64>();
@@ -1236,7 +1281,35 @@ fn table_paired(rows: &[Paired]) -> String {
         let one = rows
             .iter()
             .find(|o| o.case == r.case && o.threads == 1 && r.threads != 1);
-        let (all, per, raw) = match one {
+        // The iterations (of both thread counts, for 2t/1t) during which, and during whose
+        // limit bursts, the host stole no CPU jiffy.
+        let calm = |i: &PairedIter| i.steal_with_bursts == 0.0;
+        let calm_cell = match one {
+            Some(o) => {
+                let both: Vec<(&PairedIter, &PairedIter)> = o
+                    .iters
+                    .iter()
+                    .zip(&r.iters)
+                    .filter(|(a, b)| calm(a) && calm(b))
+                    .collect();
+                let lim: f64 = both.iter().map(|(_, b)| b.raw + b.gemm).sum();
+                let e2e: f64 = both.iter().map(|(_, b)| b.e2e).sum();
+                let one_e2e: f64 = both.iter().map(|(a, _)| a.e2e).sum();
+                format!(
+                    "{}, {}, {}",
+                    both.len(),
+                    pct(lim / e2e),
+                    times(one_e2e / e2e)
+                )
+            }
+            None => {
+                let it: Vec<&PairedIter> = r.iters.iter().filter(|i| calm(i)).collect();
+                let lim: f64 = it.iter().map(|i| i.raw + i.gemm).sum();
+                let e2e: f64 = it.iter().map(|i| i.e2e).sum();
+                format!("{}, {}", it.len(), pct(lim / e2e))
+            }
+        };
+        let (all, per, raw, slowest) = match one {
             Some(o) => {
                 let per: Vec<f64> = o
                     .iters
@@ -1248,18 +1321,20 @@ fn table_paired(rows: &[Paired]) -> String {
                     times(sum(o, |i| i.e2e) / sum(r, |i| i.e2e)),
                     spread(per, times),
                     times(sum(o, |i| i.raw) / sum(r, |i| i.raw)),
+                    times(sum(o, |i| i.raw_slowest) / sum(r, |i| i.raw_slowest)),
                 )
             }
             None => Default::default(),
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {all} | {per} | {raw} |",
+            "| {} | {} | {} | {} | {} | {all} | {per} | {raw} | {slowest} | {} | {calm_cell} |",
             r.case,
             r.threads,
             r.iters.len(),
             pct(r.ratio_all()),
             spread(r.ratios(), pct),
+            pct(sum(r, |i| i.steal) / sum(r, |i| i.jiffies)),
         );
     }
     s
@@ -1787,7 +1862,19 @@ fn main() -> BoxResult<()> {
              it holds on a host whose speed drifts over minutes, where the best-of-rounds \
              figures above, taken minutes apart, can be skewed either way (three such hosts: \
              the host paragraphs above). The bursts are timed whole, preemptions included, \
-             as the iterations are.\n\n\
+             as the iterations are. Raw physics 2t/1t is of the aggregate rate (Σ over \
+             threads of each one's rate); \"slowest thread\" is of the burst's slowest \
+             thread instead, which is what physics alone gives when the threads must all \
+             finish before the next part starts, as a training iteration's rollouts must: a \
+             thread the host stops for a while slows the aggregate by its share, the slowest \
+             thread by all of it. Stolen CPU: the VM's steal time (`/proc/stat`, all CPUs) \
+             as a share of all CPUs' time during the training iterations; the last column \
+             takes only the iterations during which, and during whose limit bursts, no CPU \
+             jiffy was stolen (for 2t/1t, the pairs in which neither had any). Steal is \
+             counted in 10 ms jiffies at the kernel's ticks, so a short stolen stretch can be \
+             counted in the next part and a short part has less chance to show any: the \
+             selection leans toward short iterations, and is a reading of the host, not a \
+             result of this code.\n\n\
              {t}\n\
              On-CPU basis (env steps per CPU-second given to the threads):\n\n{tc}\n\
              Paired, iteration by iteration:\n\n{tp}\n{n}"
