@@ -3,6 +3,7 @@
 # (everything else as configs/zoac-halfcheetah-linear.toml, H = 16), beside ARS from Table 1.
 #
 #   scripts/fig4.sh [SEEDS]      (default "0"; runs go to runs/fig4/N<N>-seed<k>)
+# ZOAC_BIN: a prebuilt zoac binary; ZOAC_TRAIN_FLAGS: extra `zoac train` flags (scripts/zoac-bin.sh).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 SEEDS="${1:-0}"

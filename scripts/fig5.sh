@@ -7,6 +7,7 @@
 #   neural) are the first STEPS steps of the Table 1 runs of the same seed (runs/table1/).
 #
 #   scripts/fig5.sh [STEPS] [SEEDS]     (default 1000000 "0"; runs go to runs/fig5/<variant>-seed<k>)
+# ZOAC_BIN: a prebuilt zoac binary; ZOAC_TRAIN_FLAGS: extra `zoac train` flags (scripts/zoac-bin.sh).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 STEPS="${1:-1000000}"

@@ -1,6 +1,7 @@
-# Sourced by the experiment scripts (scripts/table1.sh, fig5.sh, fig7.sh, robustness.sh), from
-# the repository root: installs MuJoCo and the models if needed, then sets BIN to the zoac
-# binary, $ZOAC_BIN when given, else this checkout's release build (built first).
+# Sourced by the experiment scripts (scripts/table1.sh, fig4.sh, fig5.sh, fig7.sh,
+# robustness.sh), from the repository root: installs MuJoCo and the models if needed, then
+# sets BIN to the zoac binary, $ZOAC_BIN when given, else this checkout's release build (built
+# first). $ZOAC_TRAIN_FLAGS, when given, are added to every `zoac train` of train_run.
 scripts/setup-mujoco.sh >/dev/null
 BIN="${ZOAC_BIN:-}"
 if [ -z "$BIN" ]; then

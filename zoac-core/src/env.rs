@@ -55,24 +55,83 @@ impl Serialize for ExtendedF64 {
 
 impl<'de> Deserialize<'de> for ExtendedF64 {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum Num {
-            F(f64),
-            S(String),
+        d.deserialize_any(ExtendedF64Visitor)
+    }
+}
+
+/// The key under which serde_json, built with its `arbitrary_precision` feature (which a
+/// downstream crate may turn on for the whole build), hands a number to `deserialize_any`: a
+/// one-entry map `{KEY: "<the number's text>"}`. Shared with zoac-envs' readers.
+#[doc(hidden)]
+pub const SERDE_JSON_NUMBER_TOKEN: &str = "$serde_json::private::Number";
+
+/// Reads one entry of a map given where a number was expected: the number's text if the map
+/// is serde_json's `arbitrary_precision` form of a number ([`SERDE_JSON_NUMBER_TOKEN`]), else
+/// `invalid_type`. Shared with zoac-envs' readers.
+#[doc(hidden)]
+pub fn arbitrary_precision_number<'de, A: serde::de::MapAccess<'de>>(
+    mut map: A,
+    expected: &dyn serde::de::Expected,
+) -> std::result::Result<String, A::Error> {
+    use serde::de::Error;
+    match map.next_key::<String>()?.as_deref() {
+        Some(SERDE_JSON_NUMBER_TOKEN) => {
+            let text = map.next_value::<String>()?;
+            match map.next_key::<serde::de::IgnoredAny>()? {
+                None => Ok(text),
+                Some(_) => Err(A::Error::invalid_type(serde::de::Unexpected::Map, expected)),
+            }
         }
-        match Num::deserialize(d)? {
-            Num::F(v) => Ok(ExtendedF64(v)),
-            Num::S(s) => match s.trim().to_ascii_lowercase().as_str() {
-                "inf" | "+inf" | "infinity" | "+infinity" => Ok(ExtendedF64(f64::INFINITY)),
-                "-inf" | "-infinity" => Ok(ExtendedF64(f64::NEG_INFINITY)),
-                other => other.parse::<f64>().map(ExtendedF64).map_err(|_| {
-                    serde::de::Error::custom(format!(
-                        "expected a number or \"inf\"/\"-inf\", got {s:?}"
-                    ))
-                }),
-            },
+        _ => Err(A::Error::invalid_type(serde::de::Unexpected::Map, expected)),
+    }
+}
+
+/// A number, or a string `"inf"`, `"-inf"`, `"infinity"`, `"nan"` or a number's text.
+/// Written out by hand rather than as an untagged enum, whose buffering does not understand
+/// serde_json's `arbitrary_precision` numbers.
+struct ExtendedF64Visitor;
+
+impl ExtendedF64Visitor {
+    fn parse<E: serde::de::Error>(s: &str) -> std::result::Result<ExtendedF64, E> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "inf" | "+inf" | "infinity" | "+infinity" => Ok(ExtendedF64(f64::INFINITY)),
+            "-inf" | "-infinity" => Ok(ExtendedF64(f64::NEG_INFINITY)),
+            other => other.parse::<f64>().map(ExtendedF64).map_err(|_| {
+                E::custom(format!("expected a number or \"inf\"/\"-inf\", got {s:?}"))
+            }),
         }
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for ExtendedF64Visitor {
+    type Value = ExtendedF64;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a number or \"inf\"/\"-inf\"")
+    }
+
+    fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<ExtendedF64, E> {
+        Ok(ExtendedF64(v))
+    }
+
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<ExtendedF64, E> {
+        Ok(ExtendedF64(v as f64))
+    }
+
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<ExtendedF64, E> {
+        Ok(ExtendedF64(v as f64))
+    }
+
+    fn visit_str<E: serde::de::Error>(self, s: &str) -> std::result::Result<ExtendedF64, E> {
+        Self::parse(s)
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(
+        self,
+        map: A,
+    ) -> std::result::Result<ExtendedF64, A::Error> {
+        let text = arbitrary_precision_number(map, &self)?;
+        Self::parse(&text)
     }
 }
 
@@ -225,5 +284,67 @@ impl<E: Env> EnvFactory for Box<dyn EnvFactory<Env = E>> {
     type Env = E;
     fn make(&self) -> Result<E> {
         (**self).make()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn read(v: serde_json::Value) -> std::result::Result<f64, String> {
+        serde_json::from_value::<ExtendedF64>(v)
+            .map(|x| x.0)
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn extended_f64_reads_numbers_strings_and_arbitrary_precision_numbers() {
+        assert_eq!(read(json!(1.5)), Ok(1.5));
+        assert_eq!(read(json!(-3)), Ok(-3.0));
+        assert_eq!(read(json!(7u64)), Ok(7.0));
+        assert_eq!(read(json!("inf")), Ok(f64::INFINITY));
+        assert_eq!(read(json!(" -Infinity ")), Ok(f64::NEG_INFINITY));
+        assert_eq!(read(json!("0.25")), Ok(0.25));
+        assert!(read(json!("nan")).unwrap().is_nan());
+        // serde_json with `arbitrary_precision` hands numbers over as this one-entry map.
+        assert_eq!(
+            read(json!({ SERDE_JSON_NUMBER_TOKEN: "0.1" })),
+            Ok(0.1),
+            "the arbitrary_precision form"
+        );
+        assert_eq!(read(json!({ SERDE_JSON_NUMBER_TOKEN: "-12" })), Ok(-12.0));
+        // Anything else is refused, saying what was expected.
+        for bad in [
+            json!("minus-inf"),
+            json!(true),
+            json!(null),
+            json!([1.0]),
+            json!({"x": "1"}),
+            json!({ SERDE_JSON_NUMBER_TOKEN: "1", "x": "2" }),
+        ] {
+            let e = read(bad.clone()).unwrap_err();
+            assert!(e.contains("inf"), "{bad}: {e}");
+        }
+        // In TOML (the configs) integers and floats both read.
+        #[derive(Deserialize)]
+        struct T {
+            a: ExtendedF64,
+            b: ExtendedF64,
+            c: ExtendedF64,
+        }
+        let t: T = toml::from_str("a = 2\nb = 0.5\nc = \"-inf\"").unwrap();
+        assert_eq!((t.a.0, t.b.0, t.c.0), (2.0, 0.5, f64::NEG_INFINITY));
+    }
+
+    #[test]
+    fn box_space_round_trips_through_json() {
+        let b = BoxSpace {
+            low: vec![f64::NEG_INFINITY, -1.0],
+            high: vec![f64::INFINITY, 2.5],
+        };
+        let s = serde_json::to_string(&b).unwrap();
+        assert_eq!(s, r#"{"low":["-inf",-1.0],"high":["inf",2.5]}"#);
+        assert_eq!(serde_json::from_str::<BoxSpace>(&s).unwrap(), b);
     }
 }

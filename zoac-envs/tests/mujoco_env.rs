@@ -425,4 +425,19 @@ fn ant_main_body_by_name_or_id() {
         let c: AntConfig = serde_json::from_str(json).unwrap();
         assert_eq!(c.main_body, want);
     }
+    // serde_json built with `arbitrary_precision` (a downstream crate may turn it on) hands a
+    // number over as this one-entry map; a derived untagged enum refused it.
+    let ap = serde_json::json!({"main_body": {"$serde_json::private::Number": "1"}});
+    let c: AntConfig = serde_json::from_value(ap).unwrap();
+    assert_eq!(c.main_body, 1.into());
+    // A negative id, a fraction or another map is refused, naming what a body is.
+    for bad in [
+        serde_json::json!({"main_body": -1}),
+        serde_json::json!({"main_body": 1.5}),
+        serde_json::json!({"main_body": {"$serde_json::private::Number": "-1"}}),
+        serde_json::json!({"main_body": {"id": 1}}),
+    ] {
+        let e = serde_json::from_value::<AntConfig>(bad.clone()).unwrap_err();
+        assert!(e.to_string().contains("body id"), "{bad}: {e}");
+    }
 }

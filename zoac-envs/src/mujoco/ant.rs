@@ -136,13 +136,54 @@ pub struct Ant {
 }
 
 /// A body of the model, by id or by name (a config's `main_body = 1` or `main_body = "torso"`).
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 #[serde(untagged)]
 pub enum BodyRef {
     /// The body's id (`0` is the world).
     Id(usize),
     /// The body's name in the XML model.
     Name(String),
+}
+
+/// Read by hand rather than as an untagged enum, whose buffering does not understand
+/// serde_json's `arbitrary_precision` numbers (a feature a downstream crate may turn on).
+impl<'de> Deserialize<'de> for BodyRef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(BodyRefVisitor)
+    }
+}
+
+struct BodyRefVisitor;
+
+impl<'de> serde::de::Visitor<'de> for BodyRefVisitor {
+    type Value = BodyRef;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a body id (an integer ≥ 0) or a body name")
+    }
+
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<BodyRef, E> {
+        usize::try_from(v)
+            .map(BodyRef::Id)
+            .map_err(|_| E::invalid_value(serde::de::Unexpected::Unsigned(v), &self))
+    }
+
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<BodyRef, E> {
+        usize::try_from(v)
+            .map(BodyRef::Id)
+            .map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(v), &self))
+    }
+
+    fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<BodyRef, E> {
+        Ok(BodyRef::Name(v.to_string()))
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<BodyRef, A::Error> {
+        let text = zoac_core::env::arbitrary_precision_number(map, &self)?;
+        text.parse::<usize>()
+            .map(BodyRef::Id)
+            .map_err(|_| serde::de::Error::invalid_value(serde::de::Unexpected::Str(&text), &self))
+    }
 }
 
 impl From<usize> for BodyRef {
