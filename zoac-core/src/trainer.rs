@@ -188,6 +188,22 @@ pub struct BestAt {
     pub env_steps: u64,
 }
 
+/// An evaluation taken past the best's step budget that beat every evaluation before it
+/// ([`Trainer::set_best_budget`]). It does not count toward [`Trainer::best`] under that budget,
+/// but a later, larger budget that admits it (a run resumed with more steps) counts it, as one
+/// run straight to that budget does.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PastBudgetEval {
+    /// Mean evaluation return.
+    pub eval_return: f64,
+    /// θ when it was taken.
+    pub theta: Vec<f64>,
+    /// The normalizer when it was taken.
+    pub normalizer: ObsNormalizer,
+    /// When it was taken.
+    pub at: BestAt,
+}
+
 /// Why [`Trainer::run`] returned.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StopReason {
@@ -236,6 +252,10 @@ pub struct Checkpoint<C> {
     /// before they were recorded).
     #[serde(default)]
     pub best_at: Option<BestAt>,
+    /// Evaluations past the best's step budget that a larger budget would count
+    /// ([`PastBudgetEval`]), in the order taken (absent in checkpoints written before).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub best_past_budget: Vec<PastBudgetEval>,
     /// Wall time used so far, seconds.
     pub wall_time_s: f64,
     /// Loss of the critic fit applied when the checkpoint was taken; the next iteration
@@ -503,6 +523,8 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     best_at: Option<BestAt>,
     /// Evaluations after more training env steps than this do not count toward the best.
     best_budget: Option<u64>,
+    /// Evaluations past `best_budget` that beat every one before them, in the order taken.
+    past_budget: Vec<PastBudgetEval>,
     wall_before: f64,
     started: Instant,
     /// The evaluation episodes' horizon: the task's time limit (`None`: the task has none, and
@@ -671,6 +693,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             best_normalizer: None,
             best_at: None,
             best_budget: None,
+            past_budget: Vec::new(),
             wall_before: 0.0,
             started: Instant::now(),
             max_episode_steps,
@@ -784,6 +807,31 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 )));
             }
         }
+        let mut last_steps = 0u64;
+        for (k, c) in ckpt.best_past_budget.iter().enumerate() {
+            check_len("checkpoint past-budget theta", t.theta.len(), c.theta.len())?;
+            check_finite("checkpoint past-budget theta", &c.theta)?;
+            check_len("checkpoint past-budget normalizer", od, c.normalizer.dim())?;
+            c.normalizer.validate()?;
+            if !c.eval_return.is_finite() {
+                return Err(Error::NonFinite {
+                    what: "checkpoint past-budget evaluation return",
+                    index: k,
+                    value: c.eval_return,
+                });
+            }
+            if c.at.iteration > ckpt.iteration
+                || c.at.env_steps > ckpt.env_steps
+                || c.at.env_steps < last_steps
+            {
+                return Err(Error::CheckpointMismatch(format!(
+                    "past-budget evaluation {k} (iteration {}, {} env steps) is out of order \
+                     or later than the checkpoint (iteration {}, {} env steps)",
+                    c.at.iteration, c.at.env_steps, ckpt.iteration, ckpt.env_steps
+                )));
+            }
+            last_steps = c.at.env_steps;
+        }
         if let Some(b) = ckpt.best_eval
             && !b.is_finite()
         {
@@ -805,6 +853,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         t.best_theta = ckpt.best_theta;
         t.best_normalizer = ckpt.best_normalizer;
         t.best_at = ckpt.best_at;
+        t.past_budget = ckpt.best_past_budget;
         t.wall_before = ckpt.wall_time_s;
         t.flushed_loss = ckpt.flushed_loss;
         Ok(t)
@@ -849,6 +898,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             best_theta: self.best_theta.clone(),
             best_normalizer: self.best_normalizer.clone(),
             best_at: self.best_at,
+            best_past_budget: self.past_budget.clone(),
             wall_time_s: self.wall_time_s(),
             flushed_loss: self.flushed_loss,
         })
@@ -909,12 +959,42 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// budget, which the paper's "max return within T steps" excludes. [`Trainer::run`] with
     /// `max_env_steps` uses that as the budget while it runs (and restores this setting when
     /// it returns).
+    ///
+    /// An evaluation past the budget that beats every one before it is kept aside
+    /// ([`Trainer::past_budget_evals`], saved in checkpoints). It counts once a larger budget
+    /// admits it: at the start of a [`Trainer::run`] with more `max_env_steps`, or at the next
+    /// evaluation under a larger budget set here. So a run resumed with more steps keeps the
+    /// same best as one run straight to them.
     pub fn set_best_budget(&mut self, budget: Option<u64>) {
         self.best_budget = budget;
     }
     /// The step budget of [`Trainer::best`] ([`Trainer::set_best_budget`]).
     pub fn best_budget(&self) -> Option<u64> {
         self.best_budget
+    }
+
+    /// Evaluations kept because they were past the best's budget when taken and a larger
+    /// budget would count them ([`PastBudgetEval`]).
+    pub fn past_budget_evals(&self) -> &[PastBudgetEval] {
+        &self.past_budget
+    }
+
+    /// Counts the kept past-budget evaluations that `budget` admits toward the best, in the
+    /// order they were taken (as they would have counted in one run straight to `budget`).
+    fn admit_past_budget(&mut self, budget: Option<u64>) {
+        let k = self
+            .past_budget
+            .iter()
+            .take_while(|c| budget.is_none_or(|b| c.at.env_steps <= b))
+            .count();
+        for c in self.past_budget.drain(..k) {
+            if self.best_eval.is_none_or(|b| c.eval_return > b) {
+                self.best_eval = Some(c.eval_return);
+                self.best_theta = Some(c.theta);
+                self.best_normalizer = Some(c.normalizer);
+                self.best_at = Some(c.at);
+            }
+        }
     }
     /// A copy of the policy template with the current θ.
     ///
@@ -1285,16 +1365,35 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 bias = self.value_bias(g, shift)?;
             }
             let mean = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
-            if self.best_eval.is_none_or(|b| mean > b)
-                && self.best_budget.is_none_or(|s| self.env_steps <= s)
-            {
-                self.best_eval = Some(mean);
-                self.best_theta = Some(self.theta.clone());
-                self.best_normalizer = Some(self.normalizer.clone());
-                self.best_at = Some(BestAt {
-                    iteration: self.iteration,
-                    env_steps: self.env_steps,
-                });
+            self.admit_past_budget(self.best_budget);
+            let at = BestAt {
+                iteration: self.iteration,
+                env_steps: self.env_steps,
+            };
+            if self.best_budget.is_none_or(|s| self.env_steps <= s) {
+                if self.best_eval.is_none_or(|b| mean > b) {
+                    self.best_eval = Some(mean);
+                    self.best_theta = Some(self.theta.clone());
+                    self.best_normalizer = Some(self.normalizer.clone());
+                    self.best_at = Some(at);
+                }
+            } else {
+                // Past the budget: kept only if a larger budget could make it the best.
+                let top = self
+                    .past_budget
+                    .last()
+                    .map(|c| c.eval_return)
+                    .into_iter()
+                    .chain(self.best_eval)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if mean > top {
+                    self.past_budget.push(PastBudgetEval {
+                        eval_return: mean,
+                        theta: self.theta.clone(),
+                        normalizer: self.normalizer.clone(),
+                        at,
+                    });
+                }
             }
             Some(mean)
         } else {
@@ -1690,6 +1789,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let outer_budget = self.best_budget;
         if limits.max_env_steps.is_some() {
             self.best_budget = limits.max_env_steps;
+            self.admit_past_budget(self.best_budget);
         }
         let reason = self.run_loop(limits, observers, start);
         self.best_budget = outer_budget;

@@ -587,6 +587,55 @@ fn the_best_is_the_best_evaluation_within_the_step_budget() {
     assert_eq!(t.best_at().map(|a| a.iteration), Some(iteration));
 }
 
+/// A run stopped at one step budget and resumed with a larger one keeps the same best as a run
+/// straight to the larger budget: the first session's overshooting evaluation, left out under
+/// its budget, counts under the larger one, also through a checkpoint file.
+#[test]
+fn a_resumed_run_with_more_steps_keeps_the_straight_runs_best() {
+    use zoac_core::mlp_critic::MlpCritic;
+    let mut c = zoac_config(3);
+    c.eval_every = 1;
+    let full_budget = 8 * 126 + 17;
+    let run_to = |t: &mut Trainer<_, _>, budget: u64| {
+        let limits = RunLimits {
+            max_env_steps: Some(budget),
+            ..RunLimits::default()
+        };
+        t.run(&limits, &mut []).unwrap();
+    };
+    let mut straight = Trainer::new(c.clone(), factory(), lin()).unwrap();
+    run_to(&mut straight, full_budget);
+    let want = straight
+        .best()
+        .map(|(r, th, n)| (r, th.to_vec(), n.clone()));
+    let dir = std::env::temp_dir().join(format!("zoac-best-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut carried_one = false;
+    for iters in 1..8u64 {
+        let mut first = Trainer::new(c.clone(), factory(), lin()).unwrap();
+        run_to(&mut first, iters * 126 + 17);
+        let kept = first.past_budget_evals().to_vec();
+        let path = dir.join(format!("ckpt-{iters}.json"));
+        first.checkpoint().unwrap().save(&path).unwrap();
+        let ck: Checkpoint<MlpCritic> = Checkpoint::load(&path).unwrap();
+        assert_eq!(ck.best_past_budget, kept);
+        let mut resumed = Trainer::resume(ck, factory(), lin()).unwrap();
+        run_to(&mut resumed, full_budget);
+        let got = resumed.best().map(|(r, th, n)| (r, th.to_vec(), n.clone()));
+        assert_eq!(got, want, "stopped at {iters} iterations");
+        assert_eq!(resumed.best_at(), straight.best_at(), "{iters}");
+        // Did the kept evaluation decide it? (Some first budget must, or this tests nothing.)
+        carried_one |= kept
+            .first()
+            .is_some_and(|k| Some(k.at) == straight.best_at());
+    }
+    assert!(
+        carried_one,
+        "no first session's past-budget evaluation was the best"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn a_checkpoint_is_checked_before_it_is_resumed() {
     use zoac_core::mlp_critic::MlpCritic;
@@ -651,6 +700,33 @@ fn a_checkpoint_is_checked_before_it_is_resumed() {
     bad.best_theta = None;
     bad.best_normalizer = None;
     assert!(refused(bad).contains("without its return"));
+    // Kept past-budget evaluations fit the run, are finite, in order, and not later than it.
+    let kept = |eval_return: f64, theta_len: usize, env_steps: u64| zoac_core::PastBudgetEval {
+        eval_return,
+        theta: vec![0.0; theta_len],
+        normalizer: ck.normalizer.clone(),
+        at: zoac_core::BestAt {
+            iteration: 2,
+            env_steps,
+        },
+    };
+    let mut good = ck.clone();
+    good.best_past_budget = vec![kept(1.0, 6, 1), kept(2.0, 6, ck.env_steps)];
+    assert!(Trainer::resume(good, factory(), lin()).is_ok());
+    for (list, want) in [
+        (vec![kept(1.0, 5, 1)], "past-budget theta"),
+        (vec![kept(f64::NAN, 6, 1)], "past-budget evaluation return"),
+        (vec![kept(1.0, 6, 2), kept(2.0, 6, 1)], "out of order"),
+        (
+            vec![kept(1.0, 6, ck.env_steps + 1)],
+            "later than the checkpoint",
+        ),
+    ] {
+        let mut bad = ck.clone();
+        bad.best_past_budget = list;
+        let e = refused(bad);
+        assert!(e.contains(want), "{want}: {e}");
+    }
     // A checkpoint that JSON cannot hold (a non-finite number would be written as `null`)
     // is refused when saved, and nothing is written.
     let mut bad = ck.clone();
