@@ -3,8 +3,11 @@
 //! `cargo run --release --example custom_task -- [steps] [seed]`
 use rand::{RngExt, SeedableRng};
 use zoac::core::error::{check_finite, check_len};
-use zoac::core::{AdamConfig, Algorithm, BoxSpace, Env, Result, RunLimits, Step, TrainConfig, Trainer, ZoacConfig};
-use zoac::{core::seed::ZRng, policies::Linear};
+use zoac::core::seed::{ZRng, rng_from_words, rng_words};
+use zoac::core::{
+    AdamConfig, Algorithm, BoxSpace, Env, EnvSnapshot, Error, Result, RunLimits, Step, TrainConfig, Trainer, ZoacConfig,
+};
+use zoac::policies::Linear;
 // ANCHOR: task
 /// A room heated towards 21 °C while the outside temperature drifts. Each step (6 min):
 /// `T += 0.1·(0.2·(T_out − T) + 8·a)`, heater power `a ∈ [0, 1]`. Observation: the room's and
@@ -39,6 +42,17 @@ impl Env for Thermostat {
         let reward = -(self.room - SETPOINT).powi(2) - 0.5 * a;
         Ok(Step { reward, terminated: false, truncated: self.t >= HORIZON }) // a time limit, not a terminal state
     }
+    // Optional: the whole state, RNG included, so a checkpoint taken mid-episode resumes it exactly.
+    fn snapshot(&self) -> Option<EnvSnapshot> {
+        Some(EnvSnapshot { reals: vec![self.room, self.outside], ints: [self.t as u64].into_iter().chain(rng_words(&self.rng)?).collect() })
+    }
+    fn restore(&mut self, s: &EnvSnapshot) -> Result<()> {
+        let bad = || Error::CheckpointMismatch(format!("not a Thermostat snapshot: {s:?}"));
+        let (&[room, outside], Some((&t, words))) = (s.reals.as_slice(), s.ints.split_first()) else { return Err(bad()) };
+        (self.room, self.outside, self.t) = (room, outside, usize::try_from(t).map_err(|_| bad())?);
+        self.rng = rng_from_words(words).ok_or_else(bad)?;
+        Ok(())
+    }
 }
 // ANCHOR_END: task
 
@@ -59,5 +73,15 @@ fn main() -> std::result::Result<(), Box<dyn std::error::Error>> {
     // ANCHOR_END: train
     println!("Thermostat: evaluation return {before:.1} at θ = 0, {after:.1} after {steps} steps");
     println!("learned θ = (W on the normalized room and outside offsets, b): {:.3?}", trainer.theta());
+    // A checkpoint halfway, resumed in a new trainer, ends where the straight run did.
+    let policy = Linear::new(2, 1, &zoac::policies::LinearConfig { bias: true })?;
+    let mut half = Trainer::new(trainer.config().clone(), factory, policy.clone())?;
+    half.run(&RunLimits { max_env_steps: Some(steps / 2), ..RunLimits::default() }, &mut [])?;
+    let mut resumed = Trainer::resume(half.checkpoint()?, factory, policy)?;
+    resumed.run(&RunLimits { max_env_steps: Some(steps), ..RunLimits::default() }, &mut [])?;
+    if resumed.theta() != trainer.theta() {
+        return Err("the resumed run ended with another θ than the straight one".into());
+    }
+    println!("stopped at {} steps, checkpointed and resumed: the same θ", half.env_steps());
     Ok(())
 }
