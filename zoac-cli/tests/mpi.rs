@@ -127,6 +127,27 @@ fn ranks_equal_one_process_and_resume_on_another_count() {
         assert_eq!(state(&one)["critic"], state(&dir)["critic"]);
         assert_eq!(metrics_without_time(&one), metrics_without_time(&dir));
     }
+    // A rank with at most 5 rows to value (one worker of 2 segments × 2 steps, plus its
+    // bootstrap state): the critic values them as one process values the whole batch.
+    let tiny = d.join("tiny.toml");
+    let mut text = std::fs::read_to_string(cfg).unwrap();
+    for (from, to) in [
+        ("Hopper-v5", "Pendulum-v1"),
+        ("steps = 6400", "steps = 400"),
+        ("workers = 4", "workers = 2"),
+        ("rollout_len = 20", "rollout_len = 2"),
+        ("segments = 4", "segments = 2"),
+        ("hidden = [64, 64]", "hidden = [16, 16]"),
+    ] {
+        assert!(text.contains(from), "{from}");
+        text = text.replace(from, to);
+    }
+    std::fs::write(&tiny, text).unwrap();
+    let tiny = tiny.to_str().unwrap();
+    let (one, two) = (d.join("tiny-one"), d.join("tiny-np2"));
+    train(0, &["--config", tiny, "--out", one.to_str().unwrap()]);
+    train(2, &["--config", tiny, "--out", two.to_str().unwrap()]);
+    same_run(&one, &two);
     std::fs::remove_dir_all(&d).ok();
 }
 

@@ -1425,10 +1425,11 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         check_finite("observation", obs)?;
         // Chunks of VALUES_CHUNK rows; a remainder of at most SMALL_DIM rows joins the chunk
         // before it, since a product that thin takes the plain loop, whose sums round
-        // differently: a state's value then does not depend on how many rows came with it
-        // (given more than SMALL_DIM in all).
+        // differently. Fewer than SMALL_DIM + 1 rows in all are padded with zero rows to
+        // SMALL_DIM + 1. So a state's value does not depend on how many rows came with it
+        // (one process and each of K ranks valuing its own workers' rows agree).
         let chunk = VALUES_CHUNK;
-        self.ensure_scratch(rows.min(chunk + SMALL_DIM))?;
+        self.ensure_scratch(rows.min(chunk + SMALL_DIM).max(SMALL_DIM + 1))?;
         let Scratch {
             x, acts, out: v, ..
         } = &mut self.scratch;
@@ -1445,10 +1446,15 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
                 };
                 let oc = sub(obs, base * d, n * d)?;
                 let outc = sub_mut(out, base, n)?;
-                for (xi, &o) in sub_mut(x, 0, d * n)?.iter_mut().zip(oc) {
+                let padded = n.max(SMALL_DIM + 1);
+                let xc = sub_mut(x, 0, d * padded)?;
+                for (xi, &o) in xc.iter_mut().zip(oc) {
                     *xi = T::of_f64(o);
                 }
-                forward(layers, params, x, acts, v, n, lanes)?;
+                for xi in xc.iter_mut().skip(d * n) {
+                    *xi = T::zero();
+                }
+                forward(layers, params, x, acts, v, padded, lanes)?;
                 for (k, (o, &vi)) in outc.iter_mut().zip(sub(v, 0, n)?).enumerate() {
                     let value = vi.as_f64();
                     if !value.is_finite() {
@@ -2473,6 +2479,50 @@ mod tests {
                 start + len
             );
             start += len;
+        }
+        // Fewer than SMALL_DIM + 1 rows (a rank's few rows under MPI): padded, so the same
+        // values as within the whole batch, for every layer width and both scalars.
+        for (d, hidden) in [(11, vec![64, 64]), (3, vec![40, 9]), (2, vec![8])] {
+            let (obs, _) = data(40, d, 31);
+            let mut c = MlpCritic::<f32>::new(
+                d,
+                &MlpCriticConfig {
+                    hidden: hidden.clone(),
+                    ..Default::default()
+                },
+                &mut rng(32),
+            )
+            .unwrap();
+            let mut c64 = MlpCritic::<f64>::new(
+                d,
+                &MlpCriticConfig {
+                    hidden,
+                    ..Default::default()
+                },
+                &mut rng(33),
+            )
+            .unwrap();
+            let (mut all, mut all64) = (vec![0.0; 40], vec![0.0; 40]);
+            c.values(&obs, &mut all).unwrap();
+            c64.values(&obs, &mut all64).unwrap();
+            for start in [0, 7] {
+                for len in 1..=SMALL_DIM {
+                    let piece = &obs[d * start..d * (start + len)];
+                    let (mut part, mut part64) = (vec![0.0; len], vec![0.0; len]);
+                    c.values(piece, &mut part).unwrap();
+                    c64.values(piece, &mut part64).unwrap();
+                    assert_eq!(
+                        part,
+                        all[start..start + len],
+                        "f32, d {d}, rows {start}+{len}"
+                    );
+                    assert_eq!(
+                        part64,
+                        all64[start..start + len],
+                        "f64, d {d}, rows {start}+{len}"
+                    );
+                }
+            }
         }
     }
 }
