@@ -965,6 +965,10 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// admits it: at the start of a [`Trainer::run`] with more `max_env_steps`, or at the next
     /// evaluation under a larger budget set here. So a run resumed with more steps keeps the
     /// same best as one run straight to them.
+    ///
+    /// The setting itself is not saved in checkpoints: [`Trainer::run`] sets it from
+    /// `max_env_steps` on every call, but a caller driving [`Trainer::iterate`] directly sets
+    /// it again after [`Trainer::resume`].
     pub fn set_best_budget(&mut self, budget: Option<u64>) {
         self.best_budget = budget;
     }
