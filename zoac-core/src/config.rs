@@ -74,6 +74,7 @@ impl Default for ObsNormConfig {
 /// | `antithetic` | false | segments in ± pairs sharing one noise index | |
 /// | `reward_shift` | 0 | subtracted from every training reward | finite |
 /// | `restart_episodes` | false | every worker starts a new episode at the start of each iteration (the running one is cut off there and bootstraps) | |
+/// | `advantages_after_fit` | false | the actor's advantages from the critic after this iteration's fit instead of before it (Algorithm 1) | needs `use_critic`; one process |
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ZoacConfig {
@@ -114,6 +115,15 @@ pub struct ZoacConfig {
     /// ran at the end of the previous iteration is cut off and bootstraps from `V_w`).
     /// `false`: episodes run on across iterations until the task ends them.
     pub restart_episodes: bool,
+    /// `true`: the critic is fitted on this iteration's data first, and the actor's segment
+    /// advantages are computed with the fitted critic (the ZOAC authors' later code does
+    /// this, recomputing advantages between critic epochs). `false` (Algorithm 1 of the
+    /// paper): the advantages come from the critic before this iteration's fit, which then
+    /// runs beside the next iteration's rollouts. The value targets come from the critic
+    /// before the fit either way. Slower on several threads (the fit no longer overlaps the
+    /// rollouts), and one process only. Left out of the written config when `false`.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub advantages_after_fit: bool,
 }
 
 impl Default for ZoacConfig {
@@ -136,6 +146,7 @@ impl Default for ZoacConfig {
             antithetic: false,
             reward_shift: 0.0,
             restart_episodes: false,
+            advantages_after_fit: false,
         }
     }
 }
@@ -363,6 +374,12 @@ impl ZoacConfig {
         self.actor.validate("actor")?;
         if self.use_critic {
             self.critic.validate()?;
+        } else if self.advantages_after_fit {
+            return Err(Error::invalid(
+                "advantages_after_fit",
+                "true",
+                "needs use_critic = true (there is no critic to fit)",
+            ));
         }
         let steps = self
             .workers

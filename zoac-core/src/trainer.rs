@@ -1565,42 +1565,21 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             check_finite("critic values", &self.value_out)?;
         }
         let mut first_row = 0usize;
+        let has_critic = self.critic.is_some();
         for w in &mut self.workers {
             let steps = w.steps();
             let rows = rows_of(w);
-            w.values.clear();
-            if self.critic.is_some() {
-                w.values
-                    .extend_from_slice(&self.value_out[first_row..first_row + rows]);
+            let values = if has_critic {
                 first_row += rows;
+                Some(Self::rows_of_values(
+                    &self.value_out,
+                    first_row - rows,
+                    rows,
+                )?)
             } else {
-                w.values.resize(rows, 0.0);
-            }
-            w.next_values.clear();
-            w.next_values.resize(steps, 0.0);
-            let mut boot = 0usize;
-            // With V ≡ 0 every next-state value is 0 (and no bootstrap rows were stored).
-            for t in (0..steps).filter(|_| self.critic.is_some()) {
-                w.next_values[t] = if w.terminated[t] {
-                    0.0
-                } else if w.ends[t] {
-                    boot += 1;
-                    w.values[steps + boot - 1]
-                } else if t + 1 == steps {
-                    w.values[rows - 1]
-                } else {
-                    w.values[t + 1]
-                };
-            }
-            w.deltas.clear();
-            w.deltas.resize(steps, 0.0);
-            td_residuals(
-                &w.rewards,
-                &w.values[..steps],
-                &w.next_values,
-                z.gamma,
-                &mut w.deltas,
-            )?;
+                None
+            };
+            Self::td_of_worker(w, values, rows, z.gamma)?;
             for s in &w.segments {
                 self.seg_index.push(s.noise_index);
                 self.seg_sign.push(s.sign);
@@ -1625,9 +1604,14 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         check_finite("segment advantage", &self.seg_weight)?;
 
         // 4. Critic fit (first order) on this data: it runs during the next iteration's
-        //    rollouts (or at `flush`), with the stream of this iteration.
+        //    rollouts (or at `flush`), with the stream of this iteration. With
+        //    `advantages_after_fit` it runs now, and the actor's advantages are computed again
+        //    with the fitted critic.
         if self.critic.is_some() {
             self.pending_fit = Some(self.iteration);
+            if z.advantages_after_fit {
+                self.advantages_after_fit(gl_adv, z.gamma)?;
+            }
         }
 
         // 5. Actor step along Eq. 16 (zeroth order).
@@ -1641,6 +1625,88 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             opt.step(&mut self.theta, &self.step_dir)?;
         }
         Ok((grad_norm, critic_loss))
+    }
+
+    /// `values[first..first + rows]`, or an error if the critic returned fewer values.
+    fn rows_of_values(values: &[f64], first: usize, rows: usize) -> Result<&[f64]> {
+        values
+            .get(first..first + rows)
+            .ok_or_else(|| Error::invalid("critic values", values.len(), "fewer values than rows"))
+    }
+
+    /// Worker `w`'s values (its `rows` critic values, or `None` for `V ≡ 0`), next-state
+    /// values and TD residuals of this iteration.
+    fn td_of_worker(
+        w: &mut Worker<F::Env, P>,
+        values: Option<&[f64]>,
+        rows: usize,
+        gamma: f64,
+    ) -> Result<()> {
+        let steps = w.steps();
+        w.values.clear();
+        match values {
+            Some(v) => w.values.extend_from_slice(v),
+            None => w.values.resize(rows, 0.0),
+        }
+        check_len("critic values of a worker", rows, w.values.len())?;
+        w.next_values.clear();
+        w.next_values.resize(steps, 0.0);
+        let mut boot = 0usize;
+        // With V ≡ 0 every next-state value is 0 (and no bootstrap rows were stored).
+        for t in (0..steps).filter(|_| values.is_some()) {
+            w.next_values[t] = if w.terminated[t] {
+                0.0
+            } else if w.ends[t] {
+                boot += 1;
+                w.values[steps + boot - 1]
+            } else if t + 1 == steps {
+                w.values[rows - 1]
+            } else {
+                w.values[t + 1]
+            };
+        }
+        w.deltas.clear();
+        w.deltas.resize(steps, 0.0);
+        td_residuals(
+            &w.rewards,
+            &w.values[..steps],
+            &w.next_values,
+            gamma,
+            &mut w.deltas,
+        )
+    }
+
+    /// `advantages_after_fit`: fits the critic on this iteration's data now, values the same
+    /// rows again with it and recomputes every segment's advantage (in the same order).
+    fn advantages_after_fit(&mut self, gl_adv: f64, gamma: f64) -> Result<()> {
+        if self.comm.size() > 1 {
+            return Err(Error::invalid(
+                "advantages_after_fit",
+                "true",
+                "runs in one process only (each rank values only its own workers' rows)",
+            ));
+        }
+        self.flush()?;
+        let Some(critic) = self.critic.as_mut() else {
+            return Ok(());
+        };
+        critic.values(&self.value_obs, &mut self.value_out)?;
+        check_finite("critic values", &self.value_out)?;
+        let od = self.normalizer.dim();
+        self.seg_weight.clear();
+        let mut first_row = 0usize;
+        for w in &mut self.workers {
+            let rows = w.steps() + w.boot_steps.len() + usize::from(w.tail_boot);
+            let values = Self::rows_of_values(&self.value_out, first_row, rows)?;
+            first_row += rows;
+            Self::td_of_worker(w, Some(values), rows, gamma)?;
+            for s in &w.segments {
+                self.seg_weight
+                    .push(segment_advantage(&w.deltas[s.start..s.end], gl_adv));
+            }
+        }
+        check_len("value rows", self.value_obs.len(), first_row * od)?;
+        check_finite("segment advantage", &self.seg_weight)
     }
 
     /// Shapes `seg_weight` in place; zeroes all but the top b (by weight or by |weight|).

@@ -52,10 +52,15 @@ fn bit_identical_on_1_2_and_8_threads() {
         z.antithetic = true;
         z.action_noise = 0.05;
     }
+    let mut after_fit = zoac_config(11);
+    if let Algorithm::Zoac(z) = &mut after_fit.algorithm {
+        z.advantages_after_fit = true;
+    }
     for c in [
         zoac_config(11),
         with_one_minibatch(zoac_config(11)),
         paired,
+        after_fit,
         es_config(11, 0.005),
     ] {
         bit_identical_for(&c);
@@ -231,20 +236,88 @@ fn zoac_with_episode_long_segments_and_no_critic_is_es() {
 /// (38k steps; 15.3 when written, 21.9 after 400; steering straight to the target earns
 /// ≈ 35). Observation normalization is off: `Reach`'s constant third observation is the
 /// linear policy's bias, which normalization would zero (its std is 0).
+/// The same with `advantages_after_fit`.
 #[test]
 fn zoac_improves_the_return() {
-    let mut c = zoac_config(3);
-    c.eval_every = 0;
-    c.eval_episodes = 10;
-    c.obs_norm.enabled = false;
-    let mut t = Trainer::new(c, factory(), lin()).unwrap();
-    let before: f64 = t.evaluate().unwrap().iter().sum::<f64>() / 10.0;
-    for _ in 0..300 {
-        t.iterate().unwrap();
+    for after_fit in [false, true] {
+        let mut c = zoac_config(3);
+        c.eval_every = 0;
+        c.eval_episodes = 10;
+        c.obs_norm.enabled = false;
+        if let Algorithm::Zoac(z) = &mut c.algorithm {
+            z.advantages_after_fit = after_fit;
+        }
+        let mut t = Trainer::new(c, factory(), lin()).unwrap();
+        let before: f64 = t.evaluate().unwrap().iter().sum::<f64>() / 10.0;
+        for _ in 0..300 {
+            t.iterate().unwrap();
+        }
+        let after: f64 = t.evaluate().unwrap().iter().sum::<f64>() / 10.0;
+        assert!(before < -40.0, "the zero policy stays put: {before}");
+        assert!(
+            after > 10.0,
+            "after_fit {after_fit}: before {before}, after {after}"
+        );
     }
-    let after: f64 = t.evaluate().unwrap().iter().sum::<f64>() / 10.0;
-    assert!(before < -40.0, "the zero policy stays put: {before}");
-    assert!(after > 10.0, "before {before}, after {after}");
+}
+
+/// A critic that values every state 0 until its first fit and `100 · s₀` after it; `fitted`
+/// starts it as if already fitted.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct StepCritic {
+    fitted: bool,
+}
+
+impl zoac_core::Critic for StepCritic {
+    fn obs_dim(&self) -> usize {
+        3
+    }
+    fn values(&mut self, obs: &[f64], out: &mut [f64]) -> zoac_core::Result<()> {
+        for (o, s) in out.iter_mut().zip(obs.chunks_exact(3)) {
+            *o = if self.fitted { 100.0 * s[0] } else { 0.0 };
+        }
+        Ok(())
+    }
+    fn fit(
+        &mut self,
+        _obs: &[f64],
+        _targets: &[f64],
+        _rng: &mut zoac_core::seed::ZRng,
+    ) -> zoac_core::Result<zoac_core::FitReport> {
+        self.fitted = true;
+        Ok(zoac_core::FitReport {
+            loss: 1.0,
+            steps: 1,
+        })
+    }
+}
+
+/// `advantages_after_fit`: the first actor step uses the critic as this iteration's fit left
+/// it. So it equals the step of a run whose critic starts fitted, and differs from the
+/// default's, whose first step uses the critic before any fit.
+#[test]
+fn advantages_after_fit_use_the_fitted_critic() {
+    let first_theta = |after_fit: bool, fitted: bool| {
+        let mut c = zoac_config(5);
+        c.eval_every = 0;
+        if let Algorithm::Zoac(z) = &mut c.algorithm {
+            z.advantages_after_fit = after_fit;
+        }
+        let mut t = Trainer::with_critic(c, factory(), lin(), StepCritic { fitted }).unwrap();
+        t.iterate().unwrap();
+        t.theta().to_vec()
+    };
+    let after_fit = first_theta(true, false);
+    assert_eq!(after_fit, first_theta(false, true));
+    assert_ne!(after_fit, first_theta(false, false));
+    // It needs a critic to fit.
+    let mut c = zoac_config(5);
+    if let Algorithm::Zoac(z) = &mut c.algorithm {
+        z.advantages_after_fit = true;
+        z.use_critic = false;
+    }
+    let e = Trainer::new(c, factory(), lin()).err().unwrap().to_string();
+    assert!(e.contains("advantages_after_fit"), "{e}");
 }
 
 #[test]
