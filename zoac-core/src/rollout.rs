@@ -180,6 +180,12 @@ impl<E: Env, P: Policy> Worker<E, P> {
         self.rewards.len()
     }
 
+    /// Rows this iteration's critic values cover: every step's state, then the bootstrap
+    /// states of episodes cut inside the iteration, then the tail's.
+    pub fn value_rows(&self) -> usize {
+        self.steps() + self.boot_steps.len() + usize::from(self.tail_boot)
+    }
+
     fn reset_episode(&mut self, seed: u64) -> Result<()> {
         let s = derive_seed(
             seed,

@@ -1551,12 +1551,11 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         self.seg_weight.clear();
         self.fit_obs.clear();
         self.fit_targets.clear();
-        let rows_of =
-            |w: &Worker<F::Env, P>| w.steps() + w.boot_steps.len() + usize::from(w.tail_boot);
         if let Some(critic) = self.critic.as_mut() {
             self.value_obs.clear();
             for w in &self.workers {
-                self.value_obs.extend_from_slice(&w.obs[..rows_of(w) * od]);
+                self.value_obs
+                    .extend_from_slice(&w.obs[..w.value_rows() * od]);
             }
             self.value_out.clear();
             self.value_out.resize(self.value_obs.len() / od.max(1), 0.0);
@@ -1568,7 +1567,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let has_critic = self.critic.is_some();
         for w in &mut self.workers {
             let steps = w.steps();
-            let rows = rows_of(w);
+            let rows = w.value_rows();
             let values = if has_critic {
                 first_row += rows;
                 Some(Self::rows_of_values(
@@ -1696,7 +1695,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         self.seg_weight.clear();
         let mut first_row = 0usize;
         for w in &mut self.workers {
-            let rows = w.steps() + w.boot_steps.len() + usize::from(w.tail_boot);
+            let rows = w.value_rows();
             let values = Self::rows_of_values(&self.value_out, first_row, rows)?;
             first_row += rows;
             Self::td_of_worker(w, Some(values), rows, gamma)?;
