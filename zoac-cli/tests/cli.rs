@@ -830,3 +830,63 @@ fn conformance_passes_on_the_fixture_and_fails_on_a_tampered_one() {
     );
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// A MuJoCo run records its model's fingerprint: resuming it on another model file of the same
+/// name (another `ZOAC_MUJOCO_ASSETS`, or an edited XML) is refused, naming the fingerprint;
+/// the same file resumes.
+#[test]
+fn resume_on_another_model_file_is_refused() {
+    let d = scratch("fingerprint");
+    let assets = d.join("assets");
+    std::fs::create_dir_all(&assets).unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../third_party/mujoco/assets");
+    let xml = std::fs::read_to_string(shipped.join("inverted_pendulum.xml")).unwrap();
+    std::fs::write(assets.join("inverted_pendulum.xml"), &xml).unwrap();
+    let run = d.join("run");
+    let with_assets = |args: &[&str]| {
+        let mut c = zoac();
+        c.env("ZOAC_MUJOCO_ASSETS", &assets).args(args);
+        c
+    };
+    run_ok(
+        with_assets(&[
+            "train",
+            "--quiet",
+            "--env",
+            "InvertedPendulum-v5",
+            "--algo",
+            "ars",
+            "--steps",
+            "2000",
+            "--eval-every",
+            "0",
+            "--threads",
+            "1",
+            "--out",
+        ])
+        .arg(&run),
+    );
+    let ckpt = json(&run.join("checkpoint.json"));
+    let print = ckpt["task_fingerprint"].as_str().unwrap().to_string();
+    assert!(print.starts_with("mjb-fnv1a64:"), "{print}");
+    // Another timestep under the same file name is another task.
+    let edited = xml.replace(r#"timestep="0.02""#, r#"timestep="0.01""#);
+    assert_ne!(edited, xml, "the model's timestep attribute moved");
+    std::fs::write(assets.join("inverted_pendulum.xml"), &edited).unwrap();
+    let out = with_assets(&["train", "--quiet", "--steps", "4000", "--resume"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("fingerprint") && err.contains(&print), "{err}");
+    std::fs::write(assets.join("inverted_pendulum.xml"), &xml).unwrap();
+    run_ok(with_assets(&["train", "--quiet", "--steps", "4000", "--resume"]).arg(&run));
+    assert!(
+        json(&run.join("summary.json"))["env_steps"]
+            .as_u64()
+            .unwrap()
+            >= 4000
+    );
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -227,6 +227,18 @@ pub trait Env: Send {
             "this task cannot restore snapshots".into(),
         ))
     }
+
+    /// What identifies the task's dynamics beyond its config, or `None` (the default) when
+    /// the config says it all. A task that reads data at run time (a model file, a table)
+    /// returns a digest of that data here, e.g. zoac-envs' MuJoCo tasks give one of the
+    /// compiled model.
+    ///
+    /// A checkpoint records it, and [`Trainer::resume`](crate::Trainer::resume) refuses a
+    /// task whose fingerprint differs from the recorded one, so a run cannot continue on other
+    /// dynamics unnoticed. Called when a trainer is built, not on the hot path.
+    fn fingerprint(&self) -> Option<String> {
+        None
+    }
 }
 
 impl Env for Box<dyn Env> {
@@ -256,6 +268,9 @@ impl Env for Box<dyn Env> {
     }
     fn restore(&mut self, snapshot: &EnvSnapshot) -> Result<()> {
         (**self).restore(snapshot)
+    }
+    fn fingerprint(&self) -> Option<String> {
+        (**self).fingerprint()
     }
 }
 

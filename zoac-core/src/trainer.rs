@@ -262,6 +262,11 @@ pub struct Checkpoint<C> {
     /// reports it (as it would have, had the fit overlapped that iteration).
     #[serde(default)]
     pub flushed_loss: Option<f64>,
+    /// The task's [`Env::fingerprint`] when the run started (absent for tasks without one and
+    /// in checkpoints written before it was recorded). A resume refuses a task that gives
+    /// another.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task_fingerprint: Option<String>,
 }
 
 /// Current checkpoint format.
@@ -551,6 +556,8 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     /// Loss of a fit applied early by [`Trainer::flush`], reported by the next iteration as if
     /// the fit had overlapped it.
     flushed_loss: Option<f64>,
+    /// The task's [`Env::fingerprint`], taken once when the trainer is built.
+    fingerprint: Option<String>,
     /// The ranks of this run, and this rank's workers (ids `local`).
     comm: Arc<dyn Comm>,
     local: Range<usize>,
@@ -644,6 +651,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         policy.params_into(&mut theta)?;
         check_finite("initial parameters", &theta)?;
         let max_episode_steps = probe.max_episode_steps();
+        let fingerprint = probe.fingerprint();
         config.validate_for(d, max_episode_steps)?; // includes the noise table's length
         let noise = NoiseTable::new(config.noise_table_size, config.seed)?;
         let actor_opt = match &config.algorithm {
@@ -710,6 +718,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             value_out: Vec::new(),
             pending_fit: None,
             flushed_loss: None,
+            fingerprint,
             algorithm: Arc::new(config.algorithm.clone()),
             config,
             factory,
@@ -743,6 +752,17 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let critic = ckpt.critic.clone();
         let probe = factory.make()?;
         let mut t = Self::build(ckpt.config.clone(), factory, policy, critic, probe)?;
+        match (&ckpt.task_fingerprint, &t.fingerprint) {
+            (None, _) => {}
+            (Some(then), Some(now)) if then == now => {}
+            (Some(then), now) => {
+                return Err(Error::CheckpointMismatch(format!(
+                    "the task is not the one the run started on: its fingerprint is {}, the \
+                     checkpoint's {then} (another model file or task data?)",
+                    now.as_deref().unwrap_or("absent")
+                )));
+            }
+        }
         check_len("checkpoint theta", t.theta.len(), ckpt.theta.len())?;
         check_len("checkpoint workers", t.workers.len(), ckpt.workers.len())?;
         check_len(
@@ -901,6 +921,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             best_past_budget: self.past_budget.clone(),
             wall_time_s: self.wall_time_s(),
             flushed_loss: self.flushed_loss,
+            task_fingerprint: self.fingerprint.clone(),
         })
     }
 

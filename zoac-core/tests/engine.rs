@@ -941,3 +941,45 @@ fn evaluating_does_not_change_the_training() {
         }
     }
 }
+
+/// A checkpoint records the task's fingerprint; a resume on a task with another one (another
+/// model file, say) is refused, while checkpoints without one (older ones, tasks without a
+/// fingerprint) resume as before.
+#[test]
+fn resume_refuses_a_task_with_another_fingerprint() {
+    let on = |print: Option<&'static str>| {
+        move || {
+            let mut r = Reach::new(40);
+            r.fingerprint = print.map(String::from);
+            Ok(r)
+        }
+    };
+    let mut t = Trainer::new(zoac_config(5), on(Some("model-a")), lin()).unwrap();
+    t.iterate().unwrap();
+    let ck = t.checkpoint().unwrap();
+    assert_eq!(ck.task_fingerprint.as_deref(), Some("model-a"));
+    let json = serde_json::to_string(&ck).unwrap();
+    let back: Checkpoint<zoac_core::mlp_critic::MlpCritic> = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, ck);
+    Trainer::resume(ck.clone(), on(Some("model-a")), lin()).unwrap();
+    for other in [Some("model-b"), None] {
+        let e = Trainer::resume(ck.clone(), on(other), lin())
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("fingerprint"), "{e}");
+        assert!(e.contains("model-a"), "{e}");
+        assert!(e.contains(other.unwrap_or("absent")), "{e}");
+    }
+    // Older checkpoints have no fingerprint and resume on any task.
+    let old = Checkpoint {
+        task_fingerprint: None,
+        ..ck
+    };
+    Trainer::resume(old, on(Some("model-b")), lin()).unwrap();
+    // A task without one writes none.
+    let mut t = Trainer::new(zoac_config(5), factory(), lin()).unwrap();
+    t.iterate().unwrap();
+    let json = serde_json::to_string(&t.checkpoint().unwrap()).unwrap();
+    assert!(!json.contains("task_fingerprint"), "{json}");
+}

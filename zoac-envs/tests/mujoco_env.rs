@@ -441,3 +441,46 @@ fn ant_main_body_by_name_or_id() {
         assert!(e.to_string().contains("body id"), "{bad}: {e}");
     }
 }
+
+/// A model's fingerprint is the same however often and from wherever the file is loaded, and
+/// changes with any number of the physics; different tasks have different ones.
+#[test]
+fn fingerprint_follows_the_compiled_model() {
+    let print = |xml_file: &str| {
+        let config = HopperConfig {
+            xml_file: xml_file.into(),
+            ..HopperConfig::default()
+        };
+        Hopper::factory(config)
+            .unwrap()
+            .make_env()
+            .unwrap()
+            .fingerprint()
+            .unwrap()
+    };
+    let default = print("hopper.xml");
+    assert!(default.starts_with("mjb-fnv1a64:"), "{default}");
+    assert_eq!(default.len(), "mjb-fnv1a64:".len() + 16, "{default}");
+    assert_eq!(print("hopper.xml"), default);
+
+    let xml = std::fs::read_to_string(assets_dir().unwrap().join("hopper.xml")).unwrap();
+    let dir = std::env::temp_dir().join(format!("zoac-fingerprint-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let copy = dir.join("hopper.xml");
+    std::fs::write(&copy, &xml).unwrap();
+    assert_eq!(print(copy.to_str().unwrap()), default, "a copy elsewhere");
+
+    let changed = xml.replace(r#"timestep="0.002""#, r#"timestep="0.0025""#);
+    assert_ne!(changed, xml);
+    let other = dir.join("hopper-timestep.xml");
+    std::fs::write(&other, &changed).unwrap();
+    assert_ne!(print(other.to_str().unwrap()), default, "another timestep");
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let mut seen = std::collections::BTreeSet::new();
+    for &(id, ..) in DIMS {
+        let env = zoac_envs::make(id).unwrap().make().unwrap();
+        let f = env.fingerprint().unwrap();
+        assert!(seen.insert(f.clone()), "{id}: {f} repeats another task's");
+    }
+}

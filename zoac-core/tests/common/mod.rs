@@ -17,6 +17,8 @@ pub struct Reach {
     pub limit: usize,
     pub rng: ZRng,
     pub nan_at: Option<usize>,
+    /// What [`Env::fingerprint`] gives.
+    pub fingerprint: Option<String>,
 }
 
 impl Reach {
@@ -27,6 +29,7 @@ impl Reach {
             limit,
             rng: ZRng::seed_from_u64(0),
             nan_at: None,
+            fingerprint: None,
         }
     }
 }
@@ -85,6 +88,9 @@ impl Env for Reach {
             reals: self.x.to_vec(),
             ints,
         })
+    }
+    fn fingerprint(&self) -> Option<String> {
+        self.fingerprint.clone()
     }
     fn restore(&mut self, s: &EnvSnapshot) -> Result<()> {
         check_len("snapshot reals", 2, s.reals.len())?;

@@ -276,6 +276,22 @@ pub(crate) fn check_common(frame_skip: usize, max_steps: Option<usize>) -> Resul
     Ok(())
 }
 
+/// The [`Env::fingerprint`] of a compiled model: the FNV-1a hash of its MJB bytes.
+pub(crate) fn model_fingerprint(model: &MjModel) -> Option<String> {
+    let n = model.size();
+    if n == 0 {
+        return None;
+    }
+    let mut bytes = vec![0u8; n];
+    model.save_to_buffer(&mut bytes).ok()?;
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in &bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    Some(format!("mjb-fnv1a64:{h:016x}"))
+}
+
 /// Makes instances of one MuJoCo task; all share one compiled model.
 #[derive(Clone, Debug)]
 pub struct MujocoFactory<T: Task> {
@@ -701,6 +717,14 @@ impl<T: Task> Env for MujocoEnv<T> {
             w[3],
         ];
         Some(EnvSnapshot { reals, ints })
+    }
+
+    /// `mjb-fnv1a64:` and the 64-bit FNV-1a hash of the compiled model saved as MJB
+    /// (`mj_saveModel`): every number of the model, so another XML file (or the same name in
+    /// another `ZOAC_MUJOCO_ASSETS`) with any change that reaches the physics gives another
+    /// value. `None` only when MuJoCo reports no model size.
+    fn fingerprint(&self) -> Option<String> {
+        model_fingerprint(self.data.model())
     }
 
     fn restore(&mut self, snapshot: &EnvSnapshot) -> zoac_core::Result<()> {
