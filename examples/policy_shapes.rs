@@ -1,15 +1,47 @@
-//! Toeplitz vs dense matrix vs MLP: three parameterizations of the same task trained with the
-//! same ZOAC settings (the paper's Appendix A.6), printed as a table.
+//! Toeplitz vs dense matrix vs MLP: three parameterizations of the same task trained by ZOAC,
+//! as in the paper's Appendix A.6: the two matrices with Table 3's settings for linear
+//! policies, the MLP with its settings for networks (the repository's
+//! `configs/zoac-<task>-{linear,neural}.toml`), printed as a table. A short budget gives a first
+//! look, not Fig. 7 (that is `scripts/fig7.sh`, docs/results.md).
 //!
-//! `cargo run --release --example policy_shapes -- [Env-id] [steps] [seed]` (default Hopper-v5)
+//! `cargo run --release --example policy_shapes -- [Env-id] [steps] [seed]` (default Hopper-v5;
+//! InvertedDoublePendulum-v5, HalfCheetah-v5 and Ant-v5 have the paper's settings too, other
+//! tasks train all three with the default settings)
+use serde::Deserialize;
 use zoac::core::seed::{Stream, rng_for};
 use zoac::core::{Env, EnvFactory, Parameterized, Policy, RunLimits, TrainConfig, Trainer};
 use zoac::policies::{Linear, LinearConfig, Mlp, MlpConfig, Toeplitz, ToeplitzConfig};
 
-/// Trains `policy` on a fresh factory of `id`; returns the best evaluation and the wall time.
-fn train<P: Policy + Clone>(id: &str, policy: P, steps: u64, seed: u64) -> Result<(f64, f64), zoac::core::Error> {
+/// The `[train]` table of the repository's config for `id` and a linear policy or a network
+/// (Table 3 of the paper), or the default settings for a task the paper did not run.
+fn settings(id: &str, network: bool) -> Result<TrainConfig, Box<dyn std::error::Error>> {
+    #[derive(Deserialize)]
+    struct File {
+        train: TrainConfig, // the file's other tables (task, budget, policy) are not needed here
+    }
+    let task = match id {
+        "InvertedDoublePendulum-v5" => "idp",
+        "Hopper-v5" => "hopper",
+        "HalfCheetah-v5" => "halfcheetah",
+        "Ant-v5" => "ant",
+        _ => return Ok(TrainConfig::default()),
+    };
+    let class = if network { "neural" } else { "linear" };
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/zoac-{task}-{class}.toml"));
+    let file: File =
+        toml::from_str(&std::fs::read_to_string(&path)?).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(file.train)
+}
+
+/// Trains `policy` on a fresh factory of `id` with `config`; returns the best evaluation and
+/// the wall time.
+fn train<P: Policy + Clone>(
+    id: &str,
+    policy: P,
+    config: TrainConfig,
+    steps: u64,
+) -> Result<(f64, f64), zoac::core::Error> {
     let factory = zoac::envs::make(id).map_err(zoac::core::Error::env)?;
-    let config = TrainConfig { seed, eval_every: 5, ..TrainConfig::default() }; // ZOAC, Table 3 linear Hopper
     let mut trainer = Trainer::new(config, factory, policy)?;
     trainer.run(&RunLimits { max_env_steps: Some(steps), ..RunLimits::default() }, &mut [])?;
     Ok((trainer.best().map_or(f64::NAN, |b| b.0), trainer.wall_time_s()))
@@ -28,12 +60,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rng = rng_for(seed, Stream::PolicyInit, 0, 0, 0);
     let mlp = Mlp::new(obs, act, &bounds, &MlpConfig::default(), &mut rng)?; // (64, 64) tanh
     // ANCHOR_END: shapes
+    // Evaluated every 5 iterations, so a short budget still has a few evaluations.
+    let linear = TrainConfig { seed, eval_every: 5, ..settings(&id, false)? };
+    let network = TrainConfig { seed, eval_every: 5, ..settings(&id, true)? };
     println!("{id}, ZOAC, {steps} steps, seed {seed}: best evaluation return");
     println!("{:<10} {:>8} {:>12} {:>8}", "policy", "params", "best return", "time s");
     let rows = [
-        ("toeplitz", toeplitz.num_params(), train(&id, toeplitz, steps, seed)?),
-        ("matrix", matrix.num_params(), train(&id, matrix, steps, seed)?),
-        ("mlp", mlp.num_params(), train(&id, mlp, steps, seed)?),
+        ("toeplitz", toeplitz.num_params(), train(&id, toeplitz, linear.clone(), steps)?),
+        ("matrix", matrix.num_params(), train(&id, matrix, linear, steps)?),
+        ("mlp", mlp.num_params(), train(&id, mlp, network, steps)?),
     ];
     for (name, d, (best, secs)) in rows {
         println!("{name:<10} {d:>8} {best:>12.1} {secs:>8.1}");

@@ -1,5 +1,6 @@
-//! A quantized network: an MLP that acts with k-bit weights only (a step function of its
-//! parameters, no useful gradient), trained by ZOAC on InvertedPendulum-v5 (MuJoCo).
+//! A quantized network: an MLP that acts with k-bit weights only (piecewise constant in all
+//! its parameters but each tensor's largest, which sets the tensor's scale: backpropagation
+//! sees a zero gradient almost everywhere), trained by ZOAC on InvertedPendulum-v5 (MuJoCo).
 //!
 //! `cargo run --release --example quantized -- [bits] [steps] [seed]`
 use zoac::core::seed::{Stream, rng_for};

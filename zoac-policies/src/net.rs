@@ -105,7 +105,8 @@ impl Net {
                 .low
                 .iter()
                 .zip(&bounds.high)
-                .map(|(l, h)| 0.5 * (h + l))
+                // Halves first: `h + l` overflows for bounds near f64::MAX, which are finite.
+                .map(|(l, h)| 0.5 * h + 0.5 * l)
                 .collect(),
             half: bounds
                 .low

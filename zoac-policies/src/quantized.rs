@@ -71,29 +71,41 @@ impl QuantizedMlpConfig {
 /// Quantizes `w` into `out` with `bits`-bit symmetric levels and one scale for the whole
 /// slice: `q = s · clamp(round(w / s), −Q, Q)`, `Q = 2^(bits−1) − 1`, `s = max|w| / Q`
 /// (all zero when `w` is). With `bits = 2`, `Q = 1`: the ternary values `{−s, 0, s}`.
-pub fn quantize_symmetric(w: &[f64], bits: u8, out: &mut [f64]) {
-    let q = f64::from((1u32 << (bits.clamp(2, 8) - 1)) - 1);
+///
+/// # Errors
+/// [`PolicyError::InvalidConfig`] for `bits` outside 2..=8, [`PolicyError::LengthMismatch`]
+/// when `out` is not as long as `w`.
+pub fn quantize_symmetric(w: &[f64], bits: u8, out: &mut [f64]) -> Result<()> {
+    if !(2..=8).contains(&bits) {
+        return Err(PolicyError::invalid("bits", bits, "must be in 2..=8"));
+    }
+    crate::error::check_len("quantized output", w.len(), out.len())?;
+    let q = f64::from((1u32 << (bits - 1)) - 1);
     let max = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     if !max.is_finite() || max <= 0.0 {
         out.iter_mut().for_each(|o| *o = 0.0);
-        return;
+        return Ok(());
     }
     let s = max / q;
     if s.is_nan() || s <= 0.0 {
         // A subnormal max|w| whose step rounds to 0: every level is 0 (and 0/0 would be NaN).
         out.iter_mut().for_each(|o| *o = 0.0);
-        return;
+        return Ok(());
     }
     for (o, x) in out.iter_mut().zip(w) {
         *o = s * (x / s).round().clamp(-q, q);
     }
+    Ok(())
 }
 
 /// An MLP (same architecture, parameter layout and initialisation as [`Mlp`](crate::Mlp))
 /// whose forward pass uses **only** low-precision weights: every weight matrix and every bias
 /// vector is quantized per layer to `bits`-bit symmetric levels ([`quantize_symmetric`], one
-/// scale per tensor). The action is a step function of the parameters, so it has no useful
-/// gradient: first-order methods cannot train it, a zeroth-order actor can.
+/// scale per tensor). The action is piecewise constant in every parameter except the
+/// largest-magnitude entry of each tensor, which sets that tensor's scale: the gradient is
+/// zero for all the others, so backpropagation alone cannot train it (first-order training of
+/// quantized networks needs a surrogate gradient, such as the straight-through estimator); a
+/// zeroth-order actor needs none.
 ///
 /// # Parameter semantics
 ///
@@ -132,7 +144,7 @@ impl QuantizedMlp {
             quantized: vec![0.0; theta.len()],
             theta,
         };
-        p.requantize();
+        p.requantize()?;
         Ok(p)
     }
 
@@ -151,16 +163,17 @@ impl QuantizedMlp {
         &self.quantized
     }
 
-    fn requantize(&mut self) {
+    fn requantize(&mut self) -> Result<()> {
         for shape in &self.net.layers {
             for r in [shape.w_range(), shape.b_range()] {
                 if let (Some(src), Some(dst)) =
                     (self.theta.get(r.clone()), self.quantized.get_mut(r))
                 {
-                    quantize_symmetric(src, self.bits, dst);
+                    quantize_symmetric(src, self.bits, dst)?;
                 }
             }
         }
+        Ok(())
     }
 }
 
@@ -173,7 +186,8 @@ impl Parameterized for QuantizedMlp {
     }
     fn set_params(&mut self, params: &[f64]) -> zoac_core::Result<()> {
         crate::util::copy_params_in(&mut self.theta, params)?;
-        self.requantize();
+        // Cannot fail: `bits` was checked at construction and the ranges fit the parameters.
+        self.requantize()?;
         Ok(())
     }
 }
@@ -207,7 +221,7 @@ mod tests {
         let w = [5e-324, 0.0, -5e-324];
         for bits in 2..=8 {
             let mut q = [1.0; 3];
-            quantize_symmetric(&w, bits, &mut q);
+            quantize_symmetric(&w, bits, &mut q).unwrap();
             // Either the exact levels (s = 5e-324 for bits = 2) or 0 where s rounds to 0.
             assert!(
                 q.iter().all(|x| x.is_finite() && x.abs() <= 5e-324),
@@ -221,7 +235,7 @@ mod tests {
     fn ternary_levels() {
         let w = [0.9, -0.2, 0.5, -1.2, 0.59, 0.61, 0.0];
         let mut q = [0.0; 7];
-        quantize_symmetric(&w, 2, &mut q);
+        quantize_symmetric(&w, 2, &mut q).unwrap();
         // s = 1.2; w/s rounds to 1, 0, 0, -1, 0, 1, 0.
         assert_eq!(q, [1.2, 0.0, 0.0, -1.2, 0.0, 1.2, 0.0]);
     }
@@ -232,7 +246,7 @@ mod tests {
             let levels = (1i32 << (bits - 1)) - 1;
             let w: Vec<f64> = (0..200).map(|i| ((i as f64) * 0.731).sin() * 3.0).collect();
             let mut q = vec![0.0; w.len()];
-            quantize_symmetric(&w, bits, &mut q);
+            quantize_symmetric(&w, bits, &mut q).unwrap();
             let max = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let s = max / f64::from(levels);
             let mut seen = std::collections::BTreeSet::new();
@@ -247,8 +261,16 @@ mod tests {
             assert!(seen.len() >= 3);
         }
         let mut q = [1.0; 3];
-        quantize_symmetric(&[0.0; 3], 4, &mut q);
+        quantize_symmetric(&[0.0; 3], 4, &mut q).unwrap();
         assert_eq!(q, [0.0; 3]);
+        // Outside 2..=8 bits, or a wrong output length, is refused, not quietly clamped.
+        for bits in [0, 1, 9, 16, 255] {
+            let e = quantize_symmetric(&[1.0; 3], bits, &mut q).unwrap_err();
+            assert!(e.to_string().contains("bits"), "{e}");
+        }
+        let e = quantize_symmetric(&[1.0; 3], 4, &mut [0.0; 2]).unwrap_err();
+        assert!(matches!(e, PolicyError::LengthMismatch { .. }), "{e}");
+        assert_eq!(q, [0.0; 3], "the refused calls wrote nothing");
     }
 
     #[test]

@@ -152,6 +152,39 @@ fn bounded_kinds_stay_in_bounds() {
     }
 }
 
+/// Bounds near `f64::MAX` are finite, so they are accepted; the bounded kinds' actions then
+/// stay finite and inside them (the middle of such bounds must not overflow).
+#[test]
+fn huge_finite_bounds_give_finite_actions() {
+    let b = BoxSpace {
+        low: vec![1e308, -1.7e308, -8e307],
+        high: vec![1.7e308, -1e308, 8e307],
+    };
+    let mut rng = ZRng::seed_from_u64(8);
+    for spec in specs() {
+        if matches!(spec, PolicySpec::Linear(_) | PolicySpec::Toeplitz(_)) {
+            continue;
+        }
+        let mut p = spec
+            .build(OBS, ACT, &b, &mut ZRng::seed_from_u64(9))
+            .unwrap();
+        for scale in [0.0, 1.0, 50.0] {
+            let theta = random_vec(&mut rng, p.num_params(), scale);
+            p.set_params(&theta).unwrap();
+            let a = trace(&mut *p, 10); // asserts every action is finite
+            for chunk in a.chunks(ACT) {
+                for ((x, lo), hi) in chunk.iter().zip(&b.low).zip(&b.high) {
+                    assert!(
+                        *lo <= *x && *x <= *hi,
+                        "{}: {x} outside [{lo}, {hi}]",
+                        spec.kind()
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn serde_round_trip_gives_identical_actions() {
     let mut rng = ZRng::seed_from_u64(8);

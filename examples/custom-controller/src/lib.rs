@@ -151,7 +151,7 @@ impl Policy for BangBang {
             } else if sigma < -self.deadband {
                 lo
             } else {
-                0.5 * (lo + hi)
+                0.5 * lo + 0.5 * hi
             };
         }
         Ok(())
