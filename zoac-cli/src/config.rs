@@ -297,6 +297,46 @@ fn line_of(text: &str, at: usize) -> usize {
         + 1
 }
 
+/// A TOML value as JSON for the task registry. TOML's `inf`, `-inf` and `nan` become the
+/// strings `"inf"`, `"-inf"` and `"nan"`, which the tasks' range fields read (JSON has no
+/// such numbers: `serde_json` would make them `null`, and the task's error would name
+/// neither the field nor the value).
+///
+/// # Errors
+/// A date or time, which JSON cannot hold.
+fn toml_to_json(v: &toml::Value) -> Result<serde_json::Value> {
+    use serde_json::Value as J;
+    Ok(match v {
+        toml::Value::String(s) => J::String(s.clone()),
+        toml::Value::Integer(i) => J::from(*i),
+        toml::Value::Float(f) if f.is_finite() => J::from(*f),
+        toml::Value::Float(f) => J::String(
+            if f.is_nan() {
+                "nan"
+            } else if *f > 0.0 {
+                "inf"
+            } else {
+                "-inf"
+            }
+            .into(),
+        ),
+        toml::Value::Boolean(b) => J::Bool(*b),
+        toml::Value::Datetime(d) => {
+            return Err(CliError::invalid(
+                "env_args",
+                d,
+                "a date or time is no task argument",
+            ));
+        }
+        toml::Value::Array(a) => J::Array(a.iter().map(toml_to_json).collect::<Result<_>>()?),
+        toml::Value::Table(t) => J::Object(
+            t.iter()
+                .map(|(k, v)| Ok((k.clone(), toml_to_json(v)?)))
+                .collect::<Result<_>>()?,
+        ),
+    })
+}
+
 impl RunConfig {
     /// Decodes a config from TOML text; `path` names the source in errors.
     ///
@@ -342,9 +382,7 @@ impl RunConfig {
     pub fn env_args_json(&self) -> Result<Option<serde_json::Value>> {
         match &self.env_args {
             None => Ok(None),
-            Some(t) => serde_json::to_value(t)
-                .map(Some)
-                .map_err(|e| CliError::invalid("env_args", "(table)", e.to_string())),
+            Some(t) => toml_to_json(&toml::Value::Table(t.clone())).map(Some),
         }
     }
 

@@ -39,7 +39,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 #[derive(Debug, Parser)]
 #[command(name = "zoac", version, about, propagate_version = true)]
 struct Cli {
-    /// Worker threads (default: one per core). Results do not depend on it.
+    /// Worker threads (default: one per core; at most 4096). Results do not depend on it.
     #[arg(long, global = true, value_name = "N")]
     threads: Option<usize>,
     #[command(subcommand)]
@@ -117,7 +117,7 @@ enum Command {
         /// Use policy_best.json.
         #[arg(long)]
         best: bool,
-        /// Trajectories drawn.
+        /// Trajectories drawn (at most 10000).
         #[arg(long, default_value_t = 5)]
         trajectories: usize,
     },
@@ -375,6 +375,9 @@ fn parse() -> std::result::Result<Cli, ExitCode> {
     }
 }
 
+/// The most worker threads `--threads` starts.
+const MAX_THREADS: usize = 4096;
+
 fn main() -> ExitCode {
     let cli = match parse() {
         Ok(c) => c,
@@ -390,6 +393,10 @@ fn main() -> ExitCode {
     });
     let result = match threads {
         Some(0) => Err(CliError::invalid("--threads", 0, "must be >= 1")),
+        // Every thread is started at once; beyond a few per core they only cost memory.
+        Some(n) if n > MAX_THREADS => {
+            Err(CliError::invalid("--threads", n, "must be at most 4096"))
+        }
         Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(n).build() {
             Ok(pool) => pool.install(|| run(cli)),
             Err(e) => Err(CliError::invalid("--threads", n, e.to_string())),

@@ -172,6 +172,11 @@ impl Spread {
     }
 }
 
+/// Whether plotters can put `v` on an axis (its tick search overflows near `f64::MAX`).
+fn plottable(v: f64) -> bool {
+    v.is_finite() && v.abs() <= 1e300
+}
+
 /// Mean and spread over `curves` on a common grid (the steps all runs reached).
 pub fn band(label: String, curves: &[Vec<(f64, f64)>], spread: Spread) -> Band {
     let lo = curves
@@ -250,6 +255,16 @@ fn metric_curve(dir: &Path, metric: &str) -> Result<Vec<(f64, f64)>> {
             },
         )
         .collect();
+    // Training writes finite numbers only; a hand-made CSV may not. Plotters' axis ticks loop
+    // forever on a NaN, infinite or near-`f64::MAX` range, so such points are refused.
+    if let Some((x, y)) = pts.iter().find(|(x, y)| !(plottable(*x) && plottable(*y))) {
+        return Err(CliError::run_dir(
+            dir,
+            format!(
+                "the point (env_steps {x:?}, {metric} {y:?}) cannot be plotted: values must be finite and within ±1e300"
+            ),
+        ));
+    }
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     // The evaluation after the last iteration (often a run's best) is in summary.json only.
     if metric == "eval_return"
@@ -340,6 +355,11 @@ fn draw_curves<DB: DrawingBackend>(
         (y0, y1) = (y0 - 1.0, y0 + 1.0);
     }
     let pad = 0.05 * (y1 - y0);
+    if ![x0, x1, y0 - pad, y1 + pad].into_iter().all(plottable) {
+        return Err(format!(
+            "axis ranges env steps {x0:?}..{x1:?}, {y_desc} {y0:?}..{y1:?} cannot be plotted (values must be finite and within ±1e300)"
+        ));
+    }
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FONT, 22))
         .margin(12)
@@ -504,6 +524,9 @@ pub fn plot(runs: &[std::path::PathBuf], out: &Path, opts: &PlotOptions) -> Resu
     Ok(())
 }
 
+/// The most trajectories `plot-policy` draws.
+const MAX_TRAJECTORIES: usize = 10_000;
+
 /// The action map and trajectories of `plot-policy`.
 struct PolicyMap {
     x: (f64, f64),
@@ -584,6 +607,15 @@ fn draw_map<DB: DrawingBackend>(
 /// # Errors
 /// A task that is not two-dimensional, unreadable runs, drawing failures.
 pub fn plot_policy(dir: &Path, out: &Path, best: bool, trajectories: usize) -> Result<()> {
+    // Each is kept until the picture is drawn (≈ 16 KB); more than a few thousand would hide
+    // the map anyway.
+    if trajectories > MAX_TRAJECTORIES {
+        return Err(CliError::invalid(
+            "--trajectories",
+            trajectories,
+            "must be at most 10000",
+        ));
+    }
     let format = format_of(out)?;
     let run = Loaded::new(dir, best)?;
     let mut env: Box<dyn Env> = run.task.make()?;

@@ -57,6 +57,12 @@ impl Setup {
         let probe = task.make()?;
         let action_space = probe.action_space();
         let max_episode_steps = probe.max_episode_steps();
+        // The trainer's checks that need only the parameter count (the noise table must be as
+        // long), before a policy of absurd size (a typo in its layer sizes) is built: an
+        // orthogonal initialisation grows with the cube of the width.
+        if let Ok(n) = cfg.policy.num_params(probe.obs_dim(), probe.act_dim()) {
+            cfg.train.validate_for(n, max_episode_steps)?;
+        }
         let policy = build_policy(&cfg.policy, &*probe, cfg.train.seed)?;
         Ok(Setup {
             task,

@@ -749,6 +749,48 @@ fn bad_input_gives_one_clear_line() {
     )
     .unwrap();
     bad(&d, &["train", "--resume", "run"], "corrupt");
+    // A policy larger than the noise table is refused from its sizes, before it is built (an
+    // MLP of 20000 × 20000 would take hours to initialise and gigabytes to hold).
+    bad(
+        &d,
+        &[
+            "train",
+            "--env",
+            "Pendulum-v1",
+            "--policy",
+            "mlp:20000,20000",
+            "--dry-run",
+        ],
+        "noise_table_size",
+    );
+    // A repeated seed is refused before any run starts (it would train, then find its
+    // directory taken).
+    bad(
+        &d,
+        &[
+            "train",
+            "--env",
+            "Pendulum-v1",
+            "--steps",
+            "2000",
+            "--seeds",
+            "0,1,0",
+            "--out",
+            "dup",
+        ],
+        "seed 0 twice",
+    );
+    assert!(!d.join("dup").exists());
+    bad(&d, &["--threads", "5000", "list"], "--threads");
+    // A CSV that plotters cannot put on an axis is refused, not drawn forever.
+    let nan = w("nan.csv", "env_steps,eval_return\nnan,1\n10,2\n");
+    bad(&d, &["plot", &nan, "--out", "nan.svg"], "cannot be plotted");
+    let huge = w("huge.csv", "env_steps,eval_return\n0,1\n1e308,2\n");
+    bad(
+        &d,
+        &["plot", &huge, "--out", "huge.svg"],
+        "cannot be plotted",
+    );
     // A finished run cannot be overwritten, and --resume refuses changed settings.
     bad(
         &d,
@@ -887,6 +929,40 @@ fn resume_on_another_model_file_is_refused() {
             .as_u64()
             .unwrap()
             >= 4000
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// TOML's `inf` in `[env_args]` reaches the task as Gymnasium's infinity (JSON has none), so a
+/// task's own default `healthy_z_range = [0.7, inf]` can be written out in a config.
+#[test]
+fn env_args_take_tomls_inf() {
+    let d = scratch("env-args-inf");
+    let cfg = d.join("inf.toml");
+    std::fs::write(
+        &cfg,
+        "env = \"Hopper-v5\"\nsteps = 1000\n[env_args]\nhealthy_z_range = [0.7, inf]\nhealthy_angle_range = [-0.2, 0.2]\n",
+    )
+    .unwrap();
+    let out = run_ok(zoac().args(["train", "--dry-run", "--config"]).arg(&cfg));
+    let toml = String::from_utf8_lossy(&out.stdout);
+    let flat: String = toml.chars().filter(|c| !c.is_whitespace()).collect();
+    assert!(flat.contains("healthy_z_range=[0.7,inf"), "{toml}");
+    std::fs::write(
+        &cfg,
+        "env = \"Hopper-v5\"\nsteps = 1000\n[env_args]\nhealthy_z_range = [nan, 1.0]\n",
+    )
+    .unwrap();
+    let out = zoac()
+        .args(["train", "--dry-run", "--config"])
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("healthy_z_range") && err.contains("NaN"),
+        "{err}"
     );
     std::fs::remove_dir_all(&d).ok();
 }

@@ -21,10 +21,18 @@ impl NoiseTable {
     /// Makes a table of `size` values from `seed` (stream [`Stream::NoiseTable`]).
     ///
     /// # Errors
-    /// `size == 0`.
+    /// `size` of 0 or above [`MAX_NOISE_TABLE`](crate::config::MAX_NOISE_TABLE) (2^31, as
+    /// `TrainConfig::validate` allows).
     pub fn new(size: usize, seed: u64) -> Result<Self> {
         if size == 0 {
             return Err(Error::invalid("noise_table_size", size, "must be > 0"));
+        }
+        if size > crate::config::MAX_NOISE_TABLE {
+            return Err(Error::invalid(
+                "noise_table_size",
+                size,
+                "must be at most 2^31",
+            ));
         }
         let mut rng = rng_for(seed, Stream::NoiseTable, 0, 0, 0);
         let data: Arc<[f32]> = (0..size)

@@ -64,8 +64,8 @@ impl<E: Env, P: Policy> Estimator<'_, E, P> {
     /// steps taken.
     ///
     /// # Errors
-    /// A task, policy or critic failure; `segment_len` of 0, `steps` not a multiple of it, or
-    /// `g` not of θ's length.
+    /// A task, policy or critic failure; `segment_len` of 0 or above `steps`, `steps` not a
+    /// multiple of it, or `g` not of θ's length.
     pub fn add_trajectory<C: Critic + ?Sized>(
         &mut self,
         mut critic: Option<&mut C>,
@@ -77,6 +77,13 @@ impl<E: Env, P: Policy> Estimator<'_, E, P> {
         if segment_len == 0 {
             return Err(crate::Error::invalid("segment_len", 0, "must be >= 1"));
         }
+        if segment_len > self.steps {
+            return Err(crate::Error::invalid(
+                "segment_len",
+                segment_len,
+                "must be at most steps (one trajectory holds whole segments)",
+            ));
+        }
         if !self.steps.is_multiple_of(segment_len) {
             return Err(crate::Error::invalid(
                 "steps",
@@ -87,7 +94,14 @@ impl<E: Env, P: Policy> Estimator<'_, E, P> {
         let (od, d) = (self.env.obs_dim(), self.theta.len());
         crate::error::check_len("gradient", d, g.len())?;
         let (mut raw, mut s, mut a) = (vec![0.0; od], vec![0.0; od], vec![0.0; self.env.act_dim()]);
-        let (mut v, mut delta) = (vec![0.0; segment_len + 1], vec![0.0; segment_len]);
+        // A segment's values and residuals; a length beyond memory is an error, not an abort.
+        let (mut v, mut delta) = (Vec::new(), Vec::new());
+        let too_long = |_| crate::Error::invalid("segment_len", segment_len, "too long to hold");
+        v.try_reserve_exact(segment_len.saturating_add(1))
+            .map_err(too_long)?;
+        delta.try_reserve_exact(segment_len).map_err(too_long)?;
+        v.resize(segment_len + 1, 0.0);
+        delta.resize(segment_len, 0.0);
         let (mut states, mut rewards, mut th) = (Vec::new(), Vec::new(), vec![0.0; d]);
         self.env.reset(Some(seed), &mut raw)?;
         let mut taken = 0;

@@ -397,6 +397,45 @@ fn bias_horizon(gamma: f64) -> usize {
     usize::MAX
 }
 
+/// Evaluation slots (task instance and policy each) for `episodes` evaluation episodes of
+/// this rank: enough to keep every thread busy with a few episodes each, and no more, so the
+/// memory does not grow with `eval_episodes`.
+fn eval_slot_count(episodes: usize) -> usize {
+    episodes.min(rayon::current_num_threads().saturating_mul(4).max(16))
+}
+
+/// One recorded evaluation episode's `[Σ V_w − V^π, Σ V^π, counted states]`: `V^π` the
+/// discounted reward-to-go (rewards shifted by `reward_shift`), over the states whose
+/// reward-to-go the episode determines (all of a terminated one, else those at least
+/// `horizon` steps before its end).
+fn episode_bias_sums<E, P, C: Critic>(
+    slot: &mut EvalSlot<E, P>,
+    critic: &mut C,
+    gamma: f64,
+    reward_shift: f64,
+    horizon: usize,
+) -> Result<[f64; 3]> {
+    let rec = &slot.record;
+    let n = rec.rewards.len();
+    slot.values.clear();
+    slot.values.resize(n, 0.0);
+    critic.values(&rec.obs, &mut slot.values)?;
+    let counted = if rec.terminated {
+        n
+    } else {
+        (n + 1).saturating_sub(horizon)
+    };
+    let (mut g, mut diff, mut vpi) = (0.0, 0.0, 0.0);
+    for t in (0..n).rev() {
+        g = (rec.rewards[t] - reward_shift) + gamma * g;
+        if t < counted {
+            diff += slot.values[t] - g;
+            vpi += g;
+        }
+    }
+    Ok([diff, vpi, counted as f64])
+}
+
 /// Options for [`run_episode`]: noise for robustness tests.
 #[derive(Debug, Default)]
 pub struct EpisodeNoise<'a> {
@@ -1042,15 +1081,30 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// # Errors
     /// Task or policy failures.
     pub fn evaluate(&mut self) -> Result<Vec<f64>> {
-        self.evaluate_episodes(false)
+        Ok(self.evaluate_episodes(None)?.0)
     }
 
-    /// [`Trainer::evaluate`], recording each episode in its slot when `record` is set.
-    fn evaluate_episodes(&mut self, record: bool) -> Result<Vec<f64>> {
+    /// [`Trainer::evaluate`]; with `bias = Some((gamma, reward_shift))` also the critic's bias
+    /// on these episodes ([`Trainer::value_bias`]'s per-episode sums, computed while each
+    /// episode's record is still in its slot).
+    ///
+    /// The episodes run in chunks of at most [`eval_slot_count`] slots (one task instance and
+    /// policy each, kept between evaluations), so a large `eval_episodes` costs time, not a
+    /// task instance per episode. Each episode depends only on its seed, so the chunking does
+    /// not change any number.
+    fn evaluate_episodes(&mut self, bias: Option<(f64, f64)>) -> Result<(Vec<f64>, Vec<f64>)> {
         let all = self.config.eval_episodes;
         let mine = block(all, self.comm.size(), self.comm.rank());
         let k = mine.len();
-        while self.eval_slots.len() < k {
+        let Some(max_steps) = self.max_episode_steps else {
+            return Err(Error::invalid(
+                "max_episode_steps",
+                "none",
+                "evaluation runs whole episodes and needs a task with a time limit",
+            ));
+        };
+        let chunk = eval_slot_count(k);
+        while self.eval_slots.len() < chunk {
             let env = check_env_sizes(
                 self.factory.make()?,
                 self.normalizer.dim(),
@@ -1063,33 +1117,42 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 values: Vec::new(),
             });
         }
-        let Some(max_steps) = self.max_episode_steps else {
-            return Err(Error::invalid(
-                "max_episode_steps",
-                "none",
-                "evaluation runs whole episodes and needs a task with a time limit",
-            ));
-        };
+        let horizon = bias.map_or(0, |(gamma, _)| bias_horizon(gamma));
         let (seed, theta, normalizer) = (self.config.seed, &self.theta, &self.normalizer);
-        self.eval_slots[..k]
-            .par_iter_mut()
-            .enumerate()
-            .map(|(j, slot)| {
-                slot.policy.set_params(theta)?;
-                let s = derive_seed(seed, Stream::EvalReset, (mine.start + j) as u64, 0, 0);
-                run_episode_recorded(
-                    &mut slot.env,
-                    &mut slot.policy,
-                    normalizer,
-                    s,
-                    max_steps,
-                    EpisodeNoise::default(),
-                    record.then_some(&mut slot.record),
-                )
-                .map(|r| r.0)
-            })
-            .collect::<Result<Vec<f64>>>()
-            .and_then(|rets| self.gather_returns(rets, all))
+        let mut rets = Vec::with_capacity(k);
+        let mut sums = Vec::with_capacity(if bias.is_some() { 3 * k } else { 0 });
+        let mut first = 0;
+        while first < k {
+            let n = chunk.min(k - first);
+            let chunk_rets = self.eval_slots[..n]
+                .par_iter_mut()
+                .enumerate()
+                .map(|(j, slot)| {
+                    slot.policy.set_params(theta)?;
+                    let episode = (mine.start + first + j) as u64;
+                    let s = derive_seed(seed, Stream::EvalReset, episode, 0, 0);
+                    run_episode_recorded(
+                        &mut slot.env,
+                        &mut slot.policy,
+                        normalizer,
+                        s,
+                        max_steps,
+                        EpisodeNoise::default(),
+                        bias.is_some().then_some(&mut slot.record),
+                    )
+                    .map(|r| r.0)
+                })
+                .collect::<Result<Vec<f64>>>()?;
+            rets.extend(chunk_rets);
+            if let (Some((gamma, shift)), Some(critic)) = (bias, self.critic.as_mut()) {
+                for slot in &mut self.eval_slots[..n] {
+                    sums.extend(episode_bias_sums(slot, critic, gamma, shift, horizon)?);
+                }
+            }
+            first += n;
+        }
+        let rets = self.gather_returns(rets, all)?;
+        Ok((rets, sums))
     }
 
     /// Spreads this trainer's workers over the ranks of `comm` (call it on every rank, right
@@ -1157,39 +1220,14 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         Ok(())
     }
 
-    /// The critic's bias on the episodes just recorded by `evaluate_episodes(true)`: per
-    /// episode the sums of `V_w − V^π` and `V^π` over its counted states and their count,
-    /// gathered over the ranks in seed order (one exchange), then the state-weighted means.
-    fn value_bias(&mut self, gamma: f64, reward_shift: f64) -> Result<Option<ValueBias>> {
-        let all = self.config.eval_episodes;
-        let k = block(all, self.comm.size(), self.comm.rank()).len();
-        let horizon = bias_horizon(gamma);
-        let Some(critic) = self.critic.as_mut() else {
+    /// The critic's bias from `evaluate_episodes`' per-episode sums (`Σ V_w − V^π`, `Σ V^π`,
+    /// counted states) of this rank: gathered over the ranks in seed order (one exchange), then
+    /// the state-weighted means. `None` without a critic or counted state.
+    fn value_bias(&mut self, sums: Vec<f64>) -> Result<Option<ValueBias>> {
+        if self.critic.is_none() {
             return Ok(None);
-        };
-        // Per episode: (Σ V_w − V^π, Σ V^π, counted states).
-        let mut sums = Vec::with_capacity(3 * k);
-        for slot in &mut self.eval_slots[..k] {
-            let rec = &slot.record;
-            let n = rec.rewards.len();
-            slot.values.clear();
-            slot.values.resize(n, 0.0);
-            critic.values(&rec.obs, &mut slot.values)?;
-            let counted = if rec.terminated {
-                n
-            } else {
-                (n + 1).saturating_sub(horizon)
-            };
-            let (mut g, mut diff, mut vpi) = (0.0, 0.0, 0.0);
-            for t in (0..n).rev() {
-                g = (rec.rewards[t] - reward_shift) + gamma * g;
-                if t < counted {
-                    diff += slot.values[t] - g;
-                    vpi += g;
-                }
-            }
-            sums.extend([diff, vpi, counted as f64]);
         }
+        let all = self.config.eval_episodes;
         let sums = self.gather_returns(sums, 3 * all)?;
         let (mut diff, mut vpi, mut total) = (0.0, 0.0, 0.0);
         for e in sums.chunks_exact(3) {
@@ -1370,8 +1408,15 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             self.config.obs_norm.enabled,
             self.config.obs_norm.clip,
         );
-        self.env_steps += iter_steps;
-        self.iteration += 1;
+        // Counters far beyond any run (a hand-edited checkpoint) stop the run, not wrap around.
+        self.env_steps = self
+            .env_steps
+            .checked_add(iter_steps)
+            .ok_or_else(|| Error::invalid("env_steps", self.env_steps, "would overflow"))?;
+        self.iteration = self
+            .iteration
+            .checked_add(1)
+            .ok_or_else(|| Error::invalid("iteration", self.iteration, "would overflow"))?;
         let mut bias = None;
         let eval_return = if self.config.eval_every > 0
             && self.iteration.is_multiple_of(self.config.eval_every as u64)
@@ -1385,9 +1430,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             if gamma.is_some() {
                 self.flush()?;
             }
-            let rets = self.evaluate_episodes(gamma.is_some())?;
-            if let Some((g, shift)) = gamma {
-                bias = self.value_bias(g, shift)?;
+            let (rets, sums) = self.evaluate_episodes(gamma)?;
+            if gamma.is_some() {
+                bias = self.value_bias(sums)?;
             }
             let mean = rets.iter().sum::<f64>() / rets.len().max(1) as f64;
             self.admit_past_budget(self.best_budget);

@@ -983,3 +983,56 @@ fn resume_refuses_a_task_with_another_fingerprint() {
     let json = serde_json::to_string(&t.checkpoint().unwrap()).unwrap();
     assert!(!json.contains("task_fingerprint"), "{json}");
 }
+
+/// Evaluation episodes run in chunks of a few slots per thread (not one task instance per
+/// episode); each episode depends only on its seed, so the returns and the critic's bias are
+/// the same on any thread count, and a longer evaluation begins with a shorter one's returns.
+#[test]
+fn many_evaluation_episodes_do_not_depend_on_the_chunking() {
+    let run = |threads: usize, episodes: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut config = TrainConfig {
+                eval_every: 1,
+                eval_episodes: episodes,
+                ..zoac_config(5)
+            };
+            if let Algorithm::Zoac(z) = &mut config.algorithm {
+                z.gamma = 0.5; // a short horizon, so the 40-step episodes have counted states
+            }
+            let mut t = Trainer::new(config, factory(), lin()).unwrap();
+            let reports: Vec<IterReport> = (0..2).map(|_| t.iterate().unwrap()).collect();
+            (t.evaluate().unwrap(), strip_times(reports))
+        })
+    };
+    let (rets, reports) = run(1, 70); // chunks of 16 slots
+    assert_eq!(rets.len(), 70);
+    assert!(reports.iter().all(|r| r.value_bias.is_some()));
+    assert_eq!(run(2, 70), (rets.clone(), reports.clone()));
+    assert_eq!(run(8, 70), (rets.clone(), reports)); // chunks of 32
+    assert_eq!(run(1, 10).0, rets[..10]);
+}
+
+/// Counters near `u64::MAX` (a hand-edited checkpoint) stop the run with an error naming the
+/// counter instead of wrapping around to iteration 0 and reusing its random streams.
+#[test]
+fn counters_that_would_overflow_are_errors() {
+    let mut t = Trainer::new(zoac_config(5), factory(), lin()).unwrap();
+    t.iterate().unwrap();
+    let ck = t.checkpoint().unwrap();
+    for (iteration, env_steps, needle) in
+        [(u64::MAX, 0, "iteration"), (1, u64::MAX - 3, "env_steps")]
+    {
+        let edited = Checkpoint {
+            iteration,
+            env_steps,
+            ..ck.clone()
+        };
+        let mut r = Trainer::resume(edited, factory(), lin()).unwrap();
+        let e = r.iterate().unwrap_err().to_string();
+        assert!(e.contains(needle) && e.contains("overflow"), "{e}");
+    }
+}

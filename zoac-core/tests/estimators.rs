@@ -226,3 +226,39 @@ fn ars_steps_along_the_gradient() {
     assert!((0.8..1.2).contains(&ratio), "|Δθ| / 2α = {ratio}");
     assert!((r.grad_norm - norm(&dtheta)).abs() < 1e-12);
 }
+
+/// The theory module's estimator refuses segment lengths it cannot run: longer than the
+/// trajectory, or too long to hold (an error, not an allocation abort), and a noise table
+/// beyond the configs' limit is refused the same way.
+#[test]
+fn estimator_and_noise_table_refuse_absurd_sizes() {
+    use rand::SeedableRng;
+    use zoac_core::noise::NoiseTable;
+    use zoac_core::normalizer::ObsNormalizer;
+    use zoac_core::theory::{Estimator, Extremes};
+    let e = NoiseTable::new(1 << 40, 0).unwrap_err().to_string();
+    assert!(e.contains("noise_table_size"), "{e}");
+    let noise = NoiseTable::new(1000, 0).unwrap();
+    let theta = [0.0; D];
+    let normalizer = ObsNormalizer::identity(1, false, 10.0);
+    for (steps, segment, needle) in [(10, 20, "at most steps"), (1 << 60, 1 << 60, "too long")] {
+        let mut est = Estimator {
+            theta: &theta,
+            normalizer: &normalizer,
+            noise: &noise,
+            sigma: 0.1,
+            gamma: 0.99,
+            steps,
+            env: Bandit { t: 0, len: 10 },
+            policy: Direct([0.0; D]),
+            rng: zoac_core::seed::ZRng::seed_from_u64(0),
+            seen: Extremes::default(),
+        };
+        let mut g = [0.0; D];
+        let e = est
+            .add_trajectory::<zoac_core::mlp_critic::MlpCritic>(None, 1, segment, 1.0, &mut g)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("segment_len") && e.contains(needle), "{e}");
+    }
+}
