@@ -9,8 +9,9 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   step budget (the rule of scripts/summarize_table1.py), as "mean ± std (k seeds)";
 - the "At a glance" table: its ZOAC (linear) rows quote Table 1's cells of the first three tasks
   ("mean ± std (seeds 0–4)");
-- Table 1's row "ZOAC (linear), n = 8, N = 10": seeds 0-4 and seeds 0-19 of
-  docs/results/variants/zoac-linear-hopper-n8N10H16-seed<k>.csv;
+- Table 1's variant rows "ZOAC (linear), n = 8, N = 10" and "ZOAC (linear), advantages after
+  the fit": seeds 0-4 and all seeds of docs/results/variants/zoac-linear-hopper-n8N10H16-seed<k>.csv
+  and zoac-linear-hopper-aaf-seed<k>.csv;
 - the held-out seeds' table (seeds 5-9 and 10-14, section "Seeds 5–9: held out"): each cell from
   docs/results/seeds5-9/ and docs/results/seeds10-14/ and, for "seeds 0–9" and "seeds 0–14", Table
   1's seeds 0-4 (on Hopper ZOAC (linear), the 64-minibatch runs of that time,
@@ -44,7 +45,9 @@ import summarize_robustness  # noqa: E402
 
 TASKS = ["idp", "hopper", "halfcheetah", "ant"]
 TASK_HEADER = "| method | InvertedDoublePendulum-v5 (1e6) | Hopper-v5 (2e6) | HalfCheetah-v5 (2e6) | Ant-v5 (2e7) |"
-VARIANT_LABEL = "ZOAC (linear), n = 8, N = 10"
+# Table 1's variant rows (Hopper only): label, file stem under docs/results/variants/.
+VARIANTS = [("ZOAC (linear), n = 8, N = 10", "zoac-linear-hopper-n8N10H16"),
+            ("ZOAC (linear), advantages after the fit", "zoac-linear-hopper-aaf")]
 
 
 def seed_of(path):
@@ -98,21 +101,21 @@ def check_table1(lines, root, errors):
         row = next((r for r in at_a_glance if bar in r[0]), None)
         if row is None or quote not in row[1]:
             errors.append(f"At a glance, {bar}: does not quote Table 1's {quote!r}")
-    if VARIANT_LABEL not in rows:
-        errors.append(f"Table 1: no row {VARIANT_LABEL!r}")
-        return
-    files = sorted(glob.glob(os.path.join(root, "variants", "zoac-linear-hopper-n8N10H16-seed*.csv")),
-                   key=seed_of)
-    vals = dict(zip(map(seed_of, files), bests(files, BUDGET["hopper"])))
-    first = [vals[k] for k in range(5) if k in vals]
-    every = [vals[k] for k in sorted(vals)]
-    if sorted(vals) != list(range(len(vals))):
-        errors.append(f"variants: the n8N10H16 seeds are {sorted(vals)}, not 0 to {len(vals) - 1}")
-    want = (f"{statistics.mean(first):.2f} ± {statistics.stdev(first):.2f} ({len(first)} seeds; "
-            f"{statistics.mean(every):.2f} ± {statistics.stdev(every):.2f} over seeds 0–{len(every) - 1})")
-    got = rows[VARIANT_LABEL][TASKS.index("hopper")]
-    if got != want:
-        errors.append(f"Table 1, {VARIANT_LABEL}, hopper: the document says {got!r}, the CSVs give {want!r}")
+    for label, stem in VARIANTS:
+        if label not in rows:
+            errors.append(f"Table 1: no row {label!r}")
+            continue
+        files = sorted(glob.glob(os.path.join(root, "variants", f"{stem}-seed*.csv")), key=seed_of)
+        vals = dict(zip(map(seed_of, files), bests(files, BUDGET["hopper"])))
+        first = [vals[k] for k in range(5) if k in vals]
+        every = [vals[k] for k in sorted(vals)]
+        if sorted(vals) != list(range(len(vals))):
+            errors.append(f"variants: the {stem} seeds are {sorted(vals)}, not 0 to {len(vals) - 1}")
+        want = (f"{statistics.mean(first):.2f} ± {statistics.stdev(first):.2f} ({len(first)} seeds; "
+                f"{statistics.mean(every):.2f} ± {statistics.stdev(every):.2f} over seeds 0–{len(every) - 1})")
+        got = rows[label][TASKS.index("hopper")]
+        if got != want:
+            errors.append(f"Table 1, {label}, hopper: the document says {got!r}, the CSVs give {want!r}")
 
 
 HELD_OUT_HEADER = "| method | InvertedDoublePendulum-v5 (1e6) | Hopper-v5 (2e6) | HalfCheetah-v5 (2e6) |"
@@ -159,6 +162,8 @@ def check_seed_subsets(lines, root, errors):
                    ("seeds15-19", "zoac-linear-hopper", range(15, 20)))),
             ("Hopper-v5, n = 8, N = 10 (eighteenth session)", 3300, "hopper",
              files(("variants", "zoac-linear-hopper-n8N10H16", range(20)))),
+            ("Hopper-v5, advantages after the fit (twenty-fifth session)", 3300, "hopper",
+             files(("variants", "zoac-linear-hopper-aaf", range(20)))),
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah",
              files(("table1", "zoac-linear-halfcheetah", range(5)), ("seeds5-9", "zoac-linear-halfcheetah", range(5, 10)),
                    ("seeds10-14", "zoac-linear-halfcheetah", range(10, 15))))]
