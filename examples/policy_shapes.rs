@@ -9,7 +9,7 @@
 //! tasks train all three with the default settings)
 use serde::Deserialize;
 use zoac::core::seed::{Stream, rng_for};
-use zoac::core::{Env, EnvFactory, Parameterized, Policy, RunLimits, TrainConfig, Trainer};
+use zoac::core::{Algorithm, Env, EnvFactory, Parameterized, Policy, RunLimits, TrainConfig, Trainer};
 use zoac::policies::{Linear, LinearConfig, Mlp, MlpConfig, Toeplitz, ToeplitzConfig};
 
 /// The `[train]` table of the repository's config for `id` and a linear policy or a network
@@ -31,6 +31,17 @@ fn settings(id: &str, network: bool) -> Result<TrainConfig, Box<dyn std::error::
     let file: File =
         toml::from_str(&std::fs::read_to_string(&path)?).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(file.train)
+}
+
+/// `config` evaluated about ten times within `steps` (and at least once: the network settings
+/// take 2560 steps per iteration on Hopper, the linear ones 1280).
+fn about_ten_evaluations(config: TrainConfig, steps: u64) -> TrainConfig {
+    let per_iteration = match &config.algorithm {
+        Algorithm::Zoac(z) => z.workers * z.rollout_len * z.segments,
+        _ => 1000,
+    };
+    let iterations = usize::try_from(steps).unwrap_or(usize::MAX) / per_iteration.max(1);
+    TrainConfig { eval_every: (iterations / 10).max(1), ..config }
 }
 
 /// Trains `policy` on a fresh factory of `id` with `config`; returns the best evaluation and
@@ -60,9 +71,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rng = rng_for(seed, Stream::PolicyInit, 0, 0, 0);
     let mlp = Mlp::new(obs, act, &bounds, &MlpConfig::default(), &mut rng)?; // (64, 64) tanh
     // ANCHOR_END: shapes
-    // Evaluated every 5 iterations, so a short budget still has a few evaluations.
-    let linear = TrainConfig { seed, eval_every: 5, ..settings(&id, false)? };
-    let network = TrainConfig { seed, eval_every: 5, ..settings(&id, true)? };
+    let linear = TrainConfig { seed, ..settings(&id, false)? };
+    let network = TrainConfig { seed, ..settings(&id, true)? };
+    let (linear, network) = (about_ten_evaluations(linear, steps), about_ten_evaluations(network, steps));
     println!("{id}, ZOAC, {steps} steps, seed {seed}: best evaluation return");
     println!("{:<10} {:>8} {:>12} {:>8}", "policy", "params", "best return", "time s");
     let rows = [
