@@ -329,12 +329,17 @@ fn toml_to_json(v: &toml::Value) -> Result<serde_json::Value> {
             ));
         }
         toml::Value::Array(a) => J::Array(a.iter().map(toml_to_json).collect::<Result<_>>()?),
-        toml::Value::Table(t) => J::Object(
-            t.iter()
-                .map(|(k, v)| Ok((k.clone(), toml_to_json(v)?)))
-                .collect::<Result<_>>()?,
-        ),
+        toml::Value::Table(t) => table_to_json(t)?,
     })
+}
+
+/// A TOML table as a JSON object ([`toml_to_json`] on each value).
+fn table_to_json(t: &toml::Table) -> Result<serde_json::Value> {
+    Ok(serde_json::Value::Object(
+        t.iter()
+            .map(|(k, v)| Ok((k.clone(), toml_to_json(v)?)))
+            .collect::<Result<_>>()?,
+    ))
 }
 
 impl RunConfig {
@@ -382,7 +387,7 @@ impl RunConfig {
     pub fn env_args_json(&self) -> Result<Option<serde_json::Value>> {
         match &self.env_args {
             None => Ok(None),
-            Some(t) => toml_to_json(&toml::Value::Table(t.clone())).map(Some),
+            Some(t) => table_to_json(t).map(Some),
         }
     }
 

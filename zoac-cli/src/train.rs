@@ -103,20 +103,14 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
         req.seeds.clone()
     };
     // One directory per seed: a repeated seed would train, then find its directory taken.
-    if let Some((i, &seed)) = seeds
-        .iter()
-        .enumerate()
-        .find(|&(i, s)| seeds[..i].contains(s))
-    {
-        return Err(CliError::invalid(
-            "--seeds",
-            seed,
-            format!(
-                "lists seed {seed} twice (entries {} and {})",
-                seeds.iter().position(|s| *s == seed).unwrap_or(0) + 1,
-                i + 1
-            ),
-        ));
+    for (i, &seed) in seeds.iter().enumerate() {
+        if let Some(j) = seeds[..i].iter().position(|&s| s == seed) {
+            return Err(CliError::invalid(
+                "--seeds",
+                seed,
+                format!("lists seed {seed} twice (entries {} and {})", j + 1, i + 1),
+            ));
+        }
     }
     // Validate every run (build its task and policy, check the trainer's settings for them and
     // its directory) before writing anything.

@@ -61,10 +61,17 @@ impl QuantizedMlpConfig {
     /// # Errors
     /// `bits` outside 2..=8, or a bad gain.
     pub fn validate(&self) -> Result<()> {
-        if !(2..=8).contains(&self.bits) {
-            return Err(PolicyError::invalid("bits", self.bits, "must be in 2..=8"));
-        }
+        check_bits(self.bits)?;
         self.net().validate()
+    }
+}
+
+/// Checks a bit width for [`quantize_symmetric`]: 2..=8.
+fn check_bits(bits: u8) -> Result<()> {
+    if (2..=8).contains(&bits) {
+        Ok(())
+    } else {
+        Err(PolicyError::invalid("bits", bits, "must be in 2..=8"))
     }
 }
 
@@ -76,9 +83,7 @@ impl QuantizedMlpConfig {
 /// [`PolicyError::InvalidConfig`] for `bits` outside 2..=8, [`PolicyError::LengthMismatch`]
 /// when `out` is not as long as `w`.
 pub fn quantize_symmetric(w: &[f64], bits: u8, out: &mut [f64]) -> Result<()> {
-    if !(2..=8).contains(&bits) {
-        return Err(PolicyError::invalid("bits", bits, "must be in 2..=8"));
-    }
+    check_bits(bits)?;
     crate::error::check_len("quantized output", w.len(), out.len())?;
     let q = f64::from((1u32 << (bits - 1)) - 1);
     let max = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
