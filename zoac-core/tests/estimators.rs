@@ -19,97 +19,15 @@
 //! are seeded, so the checks are deterministic, and they have room on either side.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use zoac_core::error::check_len;
+#[path = "common/bandit.rs"]
+mod bandit;
+use bandit::{Bandit, D, Direct, TARGET};
+
 use zoac_core::mlp_critic::MlpCriticConfig;
 use zoac_core::optim::AdamConfig;
 use zoac_core::{
-    Algorithm, ArsConfig, BoxSpace, Env, EsConfig, IterReport, Parameterized, Policy, Result,
-    Shaping, Step, TrainConfig, Trainer, ZoacConfig,
+    Algorithm, ArsConfig, EsConfig, IterReport, Shaping, TrainConfig, Trainer, ZoacConfig,
 };
-
-const D: usize = 4;
-const TARGET: [f64; D] = [0.5, -0.5, 0.5, -0.5];
-
-/// One constant observation; every step pays `−|a − target|²`; truncated after `len` steps.
-struct Bandit {
-    t: usize,
-    len: usize,
-}
-
-impl Env for Bandit {
-    fn obs_dim(&self) -> usize {
-        1
-    }
-    fn act_dim(&self) -> usize {
-        D
-    }
-    fn action_space(&self) -> BoxSpace {
-        BoxSpace::uniform(D, f64::NEG_INFINITY, f64::INFINITY)
-    }
-    fn observation_space(&self) -> BoxSpace {
-        BoxSpace::uniform(1, 1.0, 1.0)
-    }
-    fn max_episode_steps(&self) -> Option<usize> {
-        Some(self.len)
-    }
-    fn reset(&mut self, _seed: Option<u64>, obs: &mut [f64]) -> Result<()> {
-        check_len("observation", 1, obs.len())?;
-        obs[0] = 1.0;
-        self.t = 0;
-        Ok(())
-    }
-    fn step(&mut self, action: &[f64], obs: &mut [f64]) -> Result<Step> {
-        check_len("action", D, action.len())?;
-        obs[0] = 1.0;
-        self.t += 1;
-        let reward = -action
-            .iter()
-            .zip(TARGET)
-            .map(|(a, t)| (a - t) * (a - t))
-            .sum::<f64>();
-        Ok(Step {
-            reward,
-            terminated: false,
-            truncated: self.t >= self.len,
-        })
-    }
-}
-
-/// `a = θ`: the policy's parameters are its action.
-#[derive(Clone)]
-struct Direct([f64; D]);
-
-impl Parameterized for Direct {
-    fn num_params(&self) -> usize {
-        D
-    }
-    fn params_into(&self, out: &mut [f64]) -> Result<()> {
-        check_len("params", D, out.len())?;
-        out.copy_from_slice(&self.0);
-        Ok(())
-    }
-    fn set_params(&mut self, p: &[f64]) -> Result<()> {
-        check_len("params", D, p.len())?;
-        self.0.copy_from_slice(p);
-        Ok(())
-    }
-}
-
-impl Policy for Direct {
-    fn obs_dim(&self) -> usize {
-        1
-    }
-    fn act_dim(&self) -> usize {
-        D
-    }
-    fn act(&mut self, _obs: &[f64], action: &mut [f64]) -> Result<()> {
-        action.copy_from_slice(&self.0);
-        Ok(())
-    }
-    fn clone_box(&self) -> Box<dyn Policy> {
-        Box::new(self.clone())
-    }
-}
 
 /// ∇r at θ = 0.
 fn grad_r() -> [f64; D] {
