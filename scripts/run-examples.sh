@@ -22,6 +22,7 @@ examples=(
   "custom_task|20000 0|^Thermostat: evaluation return -?[0-9]"
   "mujoco_xml|20000 0|^long rail: stopped .* evaluation return [0-9]"
   "variance|100 10000|^ZOAC \\(Eq\\. 10\\) +[0-9]"
+  "reward_scale|300000 0|^0\.01 +-?[0-9]+\.[0-9] +-?[0-9]"
   "critic_bias|Hopper-v5 6000 2|^[0-9]+,[0-9]+,-?[0-9.]+,-?[0-9]+\.[0-9]+,[0-9]+\.[0-9]+$"
 )
 

@@ -73,6 +73,7 @@ impl Default for ObsNormConfig {
 /// | `action_noise` | 0 | std of extra Gaussian action noise in training rollouts (ablation) | ≥ 0 |
 /// | `antithetic` | false | segments in ± pairs sharing one noise index | |
 /// | `reward_shift` | 0 | subtracted from every training reward | finite |
+/// | `reward_scale` | 1 | training rewards are `(r − reward_shift) · reward_scale` (the critic's units; see the field) | finite, > 0 |
 /// | `restart_episodes` | false | every worker starts a new episode at the start of each iteration (the running one is cut off there and bootstraps) | |
 /// | `advantages_after_fit` | false | the actor's advantages from the critic after this iteration's fit instead of before it (Algorithm 1) | needs `use_critic`; one process |
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -110,6 +111,16 @@ pub struct ZoacConfig {
     pub antithetic: bool,
     /// Subtracted from every training reward.
     pub reward_shift: f64,
+    /// Multiplies every training reward after the shift: the critic learns values of
+    /// `(r − reward_shift) · reward_scale`. The actor's advantages are z-scored, so the scale
+    /// changes the update only through the critic: how fast its Adam steps (about `lr` per
+    /// weight per step) can follow the values. With the paper's critic (lr 3e-4) values of a
+    /// few hundred are followed within tens of iterations; values of thousands are not, and the
+    /// actor then optimizes `N`-step returns alone. Set it so the discounted returns are at
+    /// most a few hundred (the guide's hyperparameter page). Evaluation returns and
+    /// `train_return` stay the task's own. Left out of the written config when 1.
+    #[serde(skip_serializing_if = "is_one")]
+    pub reward_scale: f64,
     /// `true`: each iteration's rollouts start new episodes, so a worker's data are one
     /// trajectory of at most `N·H` steps from the initial-state distribution (the episode that
     /// ran at the end of the previous iteration is cut off and bootstraps from `V_w`).
@@ -145,6 +156,7 @@ impl Default for ZoacConfig {
             action_noise: 0.0,
             antithetic: false,
             reward_shift: 0.0,
+            reward_scale: 1.0,
             restart_episodes: false,
             advantages_after_fit: false,
         }
@@ -347,6 +359,11 @@ fn workers(field: &'static str, v: usize) -> Result<()> {
     count_in(field, v, MAX_WORKERS, "must be at most 65536")
 }
 
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
+
 fn finite(field: &'static str, v: f64) -> Result<()> {
     if v.is_finite() {
         Ok(())
@@ -416,6 +433,13 @@ impl ZoacConfig {
                 "segments",
                 self.segments,
                 "must be even with antithetic pairs",
+            ));
+        }
+        if !(self.reward_scale.is_finite() && self.reward_scale > 0.0) {
+            return Err(Error::invalid(
+                "reward_scale",
+                self.reward_scale,
+                "must be finite and > 0",
             ));
         }
         finite("reward_shift", self.reward_shift)

@@ -28,6 +28,25 @@ pub struct Segment {
     pub end: usize,
 }
 
+/// How a task's reward becomes a training reward: `(r − shift) · scale`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct RewardMap {
+    pub shift: f64,
+    pub scale: f64,
+}
+
+impl RewardMap {
+    /// The shift alone (scale 1: `(r − shift) · 1` is `r − shift` exactly).
+    pub fn shift(shift: f64) -> Self {
+        RewardMap { shift, scale: 1.0 }
+    }
+
+    #[inline]
+    pub fn apply(self, r: f64) -> f64 {
+        (r - self.shift) * self.scale
+    }
+}
+
 /// What one iteration's rollouts need to know, the same for every worker.
 pub(crate) struct RolloutCtx<'a> {
     pub seed: u64,
@@ -39,7 +58,8 @@ pub(crate) struct RolloutCtx<'a> {
     /// Steps per segment; `None`: until the episode ends (episode-wise perturbation).
     pub segment_len: Option<usize>,
     pub antithetic: bool,
-    pub reward_shift: f64,
+    /// Training rewards are `rewards.apply(r)`; the episode return stays the task's.
+    pub rewards: RewardMap,
     pub action_noise: f64,
     /// Keep normalized observations (and bootstrap observations) for the critic.
     pub store_obs: bool,
@@ -289,7 +309,7 @@ impl<E: Env, P: Policy> Worker<E, P> {
                     });
                 }
                 self.stat.push(&self.raw);
-                self.rewards.push(st.reward - ctx.reward_shift);
+                self.rewards.push(ctx.rewards.apply(st.reward));
                 self.terminated.push(st.terminated);
                 self.ends.push(st.done());
                 self.episode_return += st.reward;

@@ -41,7 +41,7 @@ use crate::noise::NoiseTable;
 use crate::normalizer::{ObsNormalizer, RunningStat};
 use crate::optim::Adam;
 use crate::policy::Policy;
-use crate::rollout::{RolloutCtx, Worker, WorkerState};
+use crate::rollout::{RewardMap, RolloutCtx, Worker, WorkerState};
 use crate::seed::{Stream, ZRng, derive_seed, rng_for};
 use rayon::prelude::*;
 use serde::de::DeserializeOwned;
@@ -74,8 +74,8 @@ pub struct IterReport {
     pub eval_return: Option<f64>,
     /// The critic's bias on this evaluation's episodes (the paper's Fig. 6): the mean over
     /// their states of `V_w(s) − V^π(s)`, with `V^π(s)` the discounted reward-to-go of the
-    /// noise-free policy along the episode (of the rewards the critic learns, `reward −
-    /// reward_shift`) and `V_w` the critic after its fit on this iteration's data. States of
+    /// noise-free policy along the episode (of the rewards the critic learns, `(reward −
+    /// reward_shift) · reward_scale`) and `V_w` the critic after its fit on this iteration's data. States of
     /// an episode cut off by its time limit count only while the
     /// rewards after the cut would weigh at most [`BIAS_TAIL`] (with γ = 0.99 all but the
     /// last 458); a terminated episode counts every state. ZOAC with a critic only; `None`
@@ -404,15 +404,23 @@ fn eval_slot_count(episodes: usize) -> usize {
     episodes.min(rayon::current_num_threads().saturating_mul(4).max(16))
 }
 
+/// ZOAC's training rewards: `(r − reward_shift) · reward_scale`.
+fn zoac_rewards(z: &crate::config::ZoacConfig) -> RewardMap {
+    RewardMap {
+        shift: z.reward_shift,
+        scale: z.reward_scale,
+    }
+}
+
 /// One recorded evaluation episode's `[Σ V_w − V^π, Σ V^π, counted states]`: `V^π` the
-/// discounted reward-to-go (rewards shifted by `reward_shift`), over the states whose
+/// discounted reward-to-go (of the training rewards, `rewards.apply(r)`), over the states whose
 /// reward-to-go the episode determines (all of a terminated one, else those at least
 /// `horizon` steps before its end).
 fn episode_bias_sums<E, P, C: Critic>(
     slot: &mut EvalSlot<E, P>,
     critic: &mut C,
     gamma: f64,
-    reward_shift: f64,
+    rewards: RewardMap,
     horizon: usize,
 ) -> Result<[f64; 3]> {
     let rec = &slot.record;
@@ -427,7 +435,7 @@ fn episode_bias_sums<E, P, C: Critic>(
     };
     let (mut g, mut diff, mut vpi) = (0.0, 0.0, 0.0);
     for t in (0..n).rev() {
-        g = (rec.rewards[t] - reward_shift) + gamma * g;
+        g = rewards.apply(rec.rewards[t]) + gamma * g;
         if t < counted {
             diff += slot.values[t] - g;
             vpi += g;
@@ -1084,7 +1092,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         Ok(self.evaluate_episodes(None)?.0)
     }
 
-    /// [`Trainer::evaluate`]; with `bias = Some((gamma, reward_shift))` also the critic's bias
+    /// [`Trainer::evaluate`]; with `bias = Some((gamma, rewards))` also the critic's bias
     /// on these episodes ([`Trainer::value_bias`]'s per-episode sums, computed while each
     /// episode's record is still in its slot).
     ///
@@ -1092,7 +1100,10 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// policy each, kept between evaluations), so a large `eval_episodes` costs time, not a
     /// task instance per episode. Each episode depends only on its seed, so the chunking does
     /// not change any number.
-    fn evaluate_episodes(&mut self, bias: Option<(f64, f64)>) -> Result<(Vec<f64>, Vec<f64>)> {
+    fn evaluate_episodes(
+        &mut self,
+        bias: Option<(f64, RewardMap)>,
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
         let all = self.config.eval_episodes;
         let mine = block(all, self.comm.size(), self.comm.rank());
         let k = mine.len();
@@ -1144,9 +1155,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 })
                 .collect::<Result<Vec<f64>>>()?;
             rets.extend(chunk_rets);
-            if let (Some((gamma, shift)), Some(critic)) = (bias, self.critic.as_mut()) {
+            if let (Some((gamma, map)), Some(critic)) = (bias, self.critic.as_mut()) {
                 for slot in &mut self.eval_slots[..n] {
-                    sums.extend(episode_bias_sums(slot, critic, gamma, shift, horizon)?);
+                    sums.extend(episode_bias_sums(slot, critic, gamma, map, horizon)?);
                 }
             }
             first += n;
@@ -1424,7 +1435,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             // The critic's bias needs the critic fitted on this iteration's data: the pending
             // fit runs now instead of beside the next rollouts (the same result either way).
             let gamma = match &self.config.algorithm {
-                Algorithm::Zoac(z) if self.critic.is_some() => Some((z.gamma, z.reward_shift)),
+                Algorithm::Zoac(z) if self.critic.is_some() => Some((z.gamma, zoac_rewards(z))),
                 _ => None,
             };
             if gamma.is_some() {
@@ -1555,7 +1566,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             normalizer: &normalizer,
             segment_len: Some(z.rollout_len),
             antithetic: z.antithetic,
-            reward_shift: z.reward_shift,
+            rewards: zoac_rewards(z),
             action_noise: z.action_noise,
             store_obs,
             restart: z.restart_episodes,
@@ -1829,7 +1840,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             normalizer: &normalizer,
             segment_len: None,
             antithetic: true,
-            reward_shift,
+            rewards: RewardMap::shift(reward_shift),
             action_noise: 0.0,
             store_obs: false,
             restart: false,

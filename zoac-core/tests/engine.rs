@@ -320,6 +320,57 @@ fn advantages_after_fit_use_the_fitted_critic() {
     assert!(e.contains("advantages_after_fit"), "{e}");
 }
 
+/// `reward_scale` multiplies the rewards the actor and critic learn from. The actor's
+/// advantages are z-scored, so without a critic a scale of 4 (a power of two: every product,
+/// sum, mean and std scales exactly) leaves the update the same but for the z-score's 1e-8
+/// added to the std; with the critic it changes the training, because the critic's Adam steps
+/// do not scale. Bad values are refused by name.
+#[test]
+fn reward_scale_acts_through_the_critic_only() {
+    let with = |scale: f64, critic: bool| {
+        let mut c = zoac_config(3);
+        if let Algorithm::Zoac(z) = &mut c.algorithm {
+            z.reward_scale = scale;
+            z.use_critic = critic;
+        }
+        c.eval_every = 0;
+        run_iters(&c, 1, 3)
+    };
+    let (plain, plain_reports) = with(1.0, false);
+    let (scaled, scaled_reports) = with(4.0, false);
+    for (a, b) in plain.iter().zip(&scaled) {
+        // The std's 1e-8 moves the scaled run's advantages by about 1e-8 / std relatively.
+        assert!((a - b).abs() <= 1e-7 * a.abs(), "no critic: {a} vs {b}");
+    }
+    // The training returns are the task's own, whatever the scale (the first iteration's
+    // rollouts are the same policy's).
+    assert!(plain_reports[0].train_return.is_some());
+    assert_eq!(
+        plain_reports[0].train_return,
+        scaled_reports[0].train_return
+    );
+    let (critic1, _) = with(1.0, true);
+    let (critic4, reports4) = with(4.0, true);
+    assert_ne!(
+        critic1, critic4,
+        "with a critic the scale changes the training"
+    );
+    assert_ne!(critic1, plain, "the critic takes part");
+    assert!(
+        reports4
+            .iter()
+            .all(|r| r.critic_loss.is_none_or(f64::is_finite))
+    );
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let mut c = zoac_config(1);
+        if let Algorithm::Zoac(z) = &mut c.algorithm {
+            z.reward_scale = bad;
+        }
+        let e = Trainer::new(c, factory(), lin()).err().unwrap().to_string();
+        assert!(e.contains("`reward_scale`"), "{e}");
+    }
+}
+
 #[test]
 fn errors_are_reported_not_carried() {
     // A size mismatch between policy and task.
@@ -834,12 +885,13 @@ fn critic_bias_equals_a_direct_computation() {
     use zoac_core::seed::{Stream, derive_seed};
     use zoac_core::{Critic, Env, Policy};
     let gamma: f64 = 0.5;
-    // With a reward shift the critic learns `r − shift`: V^π is of the same rewards, while the
-    // evaluation return stays the task's.
-    for shift in [0.0, 0.7] {
+    // With a reward shift and scale the critic learns `(r − shift) · scale`: V^π is of the
+    // same rewards, while the evaluation return stays the task's.
+    for (shift, scale) in [(0.0, 1.0), (0.7, 1.0), (0.7, 3.0)] {
         let mut c = bias_config();
         if let Algorithm::Zoac(z) = &mut c.algorithm {
             z.reward_shift = shift;
+            z.reward_scale = scale;
         }
         let mut t = Trainer::new(c.clone(), factory(), lin()).unwrap();
         let mut seen = 0;
@@ -879,7 +931,7 @@ fn critic_bias_equals_a_direct_computation() {
                 for (s, &vs) in v.iter().enumerate() {
                     // V^π by the definition, forward: Σ_k γ^k r_{s+k} over the episode.
                     let g: f64 = (s..n)
-                        .map(|k| gamma.powi((k - s) as i32) * (rewards[k] - shift))
+                        .map(|k| gamma.powi((k - s) as i32) * ((rewards[k] - shift) * scale))
                         .sum();
                     // A truncated episode's state counts when the unseen rewards weigh ≤ 1 %.
                     if terminated || gamma.powi((n - s) as i32) <= 0.01 {
