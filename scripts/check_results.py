@@ -47,7 +47,8 @@ TASKS = ["idp", "hopper", "halfcheetah", "ant"]
 TASK_HEADER = "| method | InvertedDoublePendulum-v5 (1e6) | Hopper-v5 (2e6) | HalfCheetah-v5 (2e6) | Ant-v5 (2e7) |"
 # Table 1's variant rows (Hopper only): label, file stem under docs/results/variants/.
 VARIANTS = [("ZOAC (linear), n = 8, N = 10", "zoac-linear-hopper-n8N10H16"),
-            ("ZOAC (linear), advantages after the fit", "zoac-linear-hopper-aaf")]
+            ("ZOAC (linear), advantages after the fit", "zoac-linear-hopper-aaf"),
+            ("ZOAC (linear), n = 8, N = 10, advantages after the fit", "zoac-linear-hopper-n8N10H16-aaf")]
 
 
 def seed_of(path):
