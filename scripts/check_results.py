@@ -28,6 +28,8 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   other row of a task and method; and an output whose Table 1 run has its best evaluation past
   the budget must come from that run made again to the budget (its header names
   runs/table1-budget/), since `--best` takes the run's best policy.
+A row of fewer or more cells than its table's header stops the check with a message naming
+the table and the row (the cells are paired with the columns: a missing cell would be skipped).
 Prints each departure and exits 1 if there is one. Called by scripts/test.sh (./run test).
 Standard library only.
 """
@@ -56,18 +58,30 @@ def seed_of(path):
     return int(m.group(1)) if m else None
 
 
-def table_after(lines, header):
-    """The rows (lists of cell strings) of the first Markdown table whose header line is `header`."""
+def split_cells(line):
+    """The cells of a Markdown table line, split at the pipes that are not escaped ("\\|" is a
+    pipe inside a cell)."""
+    return [c.strip() for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])]
+
+
+def table_after(lines, header, what):
+    """The rows (lists of cell strings) of the first Markdown table whose header line is `header`.
+    A row with fewer or more cells than the header stops the check, naming the table (`what`)
+    and the row: the comparisons pair cells with columns and would skip a missing cell."""
     try:
         i = lines.index(header)
     except ValueError:
         raise SystemExit(f"no table with the header {header!r}")
+    width = len(split_cells(header))
     rows = []
     for line in lines[i + 2:]:
         if not line.startswith("|"):
             break
-        # Cells split at the pipes that are not escaped ("\\|" is a pipe inside a cell).
-        rows.append([c.strip() for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])])
+        cells = split_cells(line)
+        if len(cells) != width:
+            raise SystemExit(f"{what}: the row {cells[0]!r} has {len(cells)} cells, the table's header "
+                             f"{width} (a cell is missing or extra): {line}")
+        rows.append(cells)
     return rows
 
 
@@ -82,7 +96,7 @@ def bests(files, limit):
 
 
 def check_table1(lines, root, errors):
-    rows = {r[0]: r[1:] for r in table_after(lines, TASK_HEADER)}
+    rows = {r[0]: r[1:] for r in table_after(lines, TASK_HEADER, "Table 1")}
     best = {(m, t): bests(sorted(glob.glob(os.path.join(root, "table1", f"{m}-{t}-seed*.csv")), key=seed_of),
                           BUDGET[t])
             for m, _ in METHODS for t in TASKS}
@@ -95,7 +109,7 @@ def check_table1(lines, root, errors):
             if got != want:
                 errors.append(f"Table 1, {label}, {t}: the document says {got!r}, the CSVs give {want!r}")
     glance = {"idp": "InvertedDoublePendulum ≥ 9300", "hopper": "Hopper ≥ 3300", "halfcheetah": "HalfCheetah ≥ 5100"}
-    at_a_glance = table_after(lines, "| bar (issue #6) | measured | met |")
+    at_a_glance = table_after(lines, "| bar (issue #6) | measured | met |", "At a glance")
     for t, bar in glance.items():
         v = best[("zoac-linear", t)]
         quote = f"{statistics.mean(v):.2f} ± {statistics.stdev(v):.2f} (seeds 0–{len(v) - 1})"
@@ -137,7 +151,7 @@ def held_out_csv(root, m, t, k):
 
 
 def check_held_out(lines, root, errors):
-    rows = {r[0]: r[1:] for r in table_after(lines, HELD_OUT_HEADER)}
+    rows = {r[0]: r[1:] for r in table_after(lines, HELD_OUT_HEADER, "held-out table")}
     for label, m, seeds in HELD_OUT_ROWS:
         name = f"{label}, seeds {seeds[0]}–{seeds[-1]}"
         if name not in rows:
@@ -188,7 +202,7 @@ def one(x):
 def check_cells(lines, header, want, what, errors, first_number=()):
     """Compares the table under `header` with `want` (row label -> expected cells). Columns in
     `first_number` are compared by the text before the first " (" only."""
-    rows = {r[0]: r[1:] for r in table_after(lines, header)}
+    rows = {r[0]: r[1:] for r in table_after(lines, header, what)}
     for label, cells in want.items():
         if label not in rows:
             errors.append(f"{what}: no row {label!r}")
@@ -231,7 +245,7 @@ def check_figures(lines, root, errors):
                 want, "Fig. 5", errors, first_number=(0,))
     # Fig. 6
     header = "| task | policy | seeds | bias at 10 % | at 50 % | at 100 % | evaluations < 0 | relative, 2nd half |"
-    documented = ["| " + " | ".join(r) + " |" for r in table_after(lines, header)]
+    documented = ["| " + " | ".join(r) + " |" for r in table_after(lines, header, "Fig. 6")]
     made = summarize_fig6.table_rows(os.path.join(root, "fig6"))
     if documented != made:
         errors.append("Fig. 6: the document's rows\n  " + "\n  ".join(documented) +

@@ -264,6 +264,237 @@ fn quick_train_writes_the_whole_run_directory() {
     std::fs::remove_dir_all(&d).ok();
 }
 
+/// The rows `zoac robustness` printed: condition name -> (mean, std, relative drop), as printed.
+fn robustness_rows(text: &str) -> Vec<(String, String, String, String)> {
+    let names = ["clean", "observation noise σ=", "parameter noise σ="];
+    text.lines()
+        .filter_map(|l| {
+            let name = names.iter().find(|n| l.starts_with(**n))?;
+            // The name is padded to 28 characters; its level (e.g. "0.05") ends at a space.
+            let (name, rest) = l.split_at(l[name.len()..].find(' ')? + name.len());
+            let cells: Vec<&str> = rest.split_whitespace().collect();
+            let [mean, std, drop @ ..] = cells.as_slice() else {
+                return None;
+            };
+            Some((
+                name.to_string(),
+                (*mean).to_string(),
+                (*std).to_string(),
+                drop.join(" "),
+            ))
+        })
+        .collect()
+}
+
+/// Mean and population std of `n` episodes of `run`'s final policy on Pendulum-v1, replayed
+/// through the library without `run_episode` along `zoac robustness`'s documented seed stream
+/// (zoac-cli/src/evaluate.rs): episode `i` resets with `derive_seed(seed, EvalNoise, 0, i, 0)`;
+/// its observation noise (on the normalized observation, every step) comes from
+/// `rng_for(seed, EvalNoise, 1, i, 0)`, its parameter noise (every parameter, once) from
+/// `rng_for(seed, EvalNoise, 2, i, 0)`.
+fn replay_robustness(run: &Path, seed: u64, n: u64, obs_std: f64, param_std: f64) -> (f64, f64) {
+    use zoac_core::seed::{Stream, derive_seed, rng_for};
+    let gauss = rand_distr::StandardNormal;
+    let saved = zoac_policies::SavedPolicy::load(run.join("policy_final.json")).unwrap();
+    let mut policy = saved.to_policy().unwrap();
+    let mut env = zoac_envs::make("Pendulum-v1").unwrap().make().unwrap();
+    let max_steps = env.max_episode_steps().unwrap();
+    let (mut raw, mut x) = (vec![0.0; env.obs_dim()], vec![0.0; env.obs_dim()]);
+    let mut a = vec![0.0; env.act_dim()];
+    let mut rets = Vec::new();
+    for i in 0..n {
+        if param_std > 0.0 {
+            let mut rng = rng_for(seed, Stream::EvalNoise, 2, i, 0);
+            let noisy: Vec<f64> = saved
+                .params
+                .iter()
+                .map(|t| {
+                    let z: f64 = rand::RngExt::sample(&mut rng, gauss);
+                    t + param_std * z
+                })
+                .collect();
+            policy.set_params(&noisy).unwrap();
+        }
+        let mut rng = rng_for(seed, Stream::EvalNoise, 1, i, 0);
+        env.reset(
+            Some(derive_seed(seed, Stream::EvalNoise, 0, i, 0)),
+            &mut raw,
+        )
+        .unwrap();
+        policy.reset();
+        let mut ret = 0.0;
+        for _ in 0..max_steps {
+            saved.normalizer.normalize(&raw, &mut x).unwrap();
+            if obs_std > 0.0 {
+                for v in &mut x {
+                    let z: f64 = rand::RngExt::sample(&mut rng, gauss);
+                    *v += obs_std * z;
+                }
+            }
+            policy.act(&x, &mut a).unwrap();
+            let st = env.step(&a, &mut raw).unwrap();
+            ret += st.reward;
+            if st.done() {
+                break;
+            }
+        }
+        rets.push(ret);
+    }
+    let m = rets.iter().sum::<f64>() / rets.len() as f64;
+    let v = rets.iter().map(|r| (r - m) * (r - m)).sum::<f64>() / rets.len() as f64;
+    (m, v.sqrt())
+}
+
+/// `zoac robustness`'s numbers (Tables 2 and 4), not only its labels: with zero noise levels the
+/// two noisy rows are the clean row (drop 0.00 %); with the default levels (observation σ = 0.1,
+/// parameter σ = 0.05) both differ from the clean row, and each of the three rows is what an
+/// independent replay through the library gives with the documented seed streams. Catches noise
+/// that is dropped on the way (observation noise in `run_episode`, parameter noise in
+/// `evaluate.rs`) and a changed seed stream.
+#[test]
+fn robustness_rows_are_the_clean_row_without_noise_and_the_replayed_episodes_with_it() {
+    let d = scratch("robustness-numbers");
+    let cfg = quick_config(&d, 2560, "");
+    let run = d.join("run");
+    train(&cfg, &run, &[]);
+    let seed = json(&run.join("summary.json"))["seed"].as_u64().unwrap();
+    let n = 16;
+    let robustness = |extra: &[&str]| {
+        let out = run_ok(
+            zoac()
+                .arg("robustness")
+                .arg(&run)
+                .args(["--trajectories", &n.to_string()])
+                .args(extra),
+        );
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        let rows = robustness_rows(&text);
+        assert_eq!(rows.len(), 3, "{text}");
+        (rows, text)
+    };
+
+    // No noise: every row is the clean row.
+    let (rows, text) = robustness(&["--obs-noise", "0", "--param-noise", "0"]);
+    let names: Vec<&str> = rows.iter().map(|r| r.0.as_str()).collect();
+    assert_eq!(
+        names,
+        ["clean", "observation noise σ=0", "parameter noise σ=0"],
+        "{text}"
+    );
+    let clean = &rows[0];
+    assert_eq!(clean.3, "—", "{text}");
+    for r in &rows[1..] {
+        assert_eq!((&r.1, &r.2), (&clean.1, &clean.2), "{text}");
+        assert_eq!(r.3, "0.00 %", "{text}");
+    }
+
+    // The default noise levels: both noisy rows differ from the clean one and are the replay's.
+    let (rows, text) = robustness(&[]);
+    let names: Vec<&str> = rows.iter().map(|r| r.0.as_str()).collect();
+    assert_eq!(
+        names,
+        ["clean", "observation noise σ=0.1", "parameter noise σ=0.05"],
+        "{text}"
+    );
+    assert_eq!((&rows[0].1, &rows[0].2), (&clean.1, &clean.2), "{text}");
+    for r in &rows[1..] {
+        assert_ne!(r.1, clean.1, "{}: no effect on the mean\n{text}", r.0);
+        assert_ne!(r.2, clean.2, "{}: no effect on the std\n{text}", r.0);
+    }
+    let replayed = [(0.0, 0.0), (0.1, 0.0), (0.0, 0.05)]
+        .map(|(obs, param)| replay_robustness(&run, seed, n, obs, param));
+    let clean_m = replayed[0].0;
+    for (i, (r, (m, s))) in rows.iter().zip(replayed).enumerate() {
+        let drop = if i == 0 {
+            "—".to_string()
+        } else {
+            format!("{:.2} %", 100.0 * (clean_m - m) / clean_m.abs())
+        };
+        assert_eq!(
+            (r.1.clone(), r.2.clone(), r.3.clone()),
+            (format!("{m:.2}"), format!("{s:.2}"), drop),
+            "{}: printed vs replayed\n{text}",
+            r.0
+        );
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// `zoac train --eval-episodes 5 --checkpoint-every 4` overrides the config file's 3 and 1: the
+/// resolved config (config.toml, run.json) and the summary hold them, each evaluation and
+/// `zoac eval`'s default count are 5 episodes (and `zoac eval` gives the final evaluation
+/// again), and while the 10 iterations run, `checkpoint.json` only ever holds iterations 4 and 8
+/// (then the final 10).
+#[test]
+fn eval_episodes_and_checkpoint_every_flags_override_the_config() {
+    let d = scratch("train-flags");
+    let cfg = quick_config(&d, 12_800, "");
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    assert!(text.contains("checkpoint_every = 1") && text.contains("eval_episodes = 3"));
+    let run = d.join("run");
+    let mut child = zoac()
+        .arg("train")
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&run)
+        .args(["--quiet", "--eval-episodes", "5", "--checkpoint-every", "4"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let ckpt = run.join("checkpoint.json");
+    let mut seen = Vec::new();
+    let t0 = Instant::now();
+    let status = loop {
+        if let Ok(text) = std::fs::read_to_string(&ckpt)
+            && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+            && let Some(it) = v["iteration"].as_u64()
+            && seen.last() != Some(&it)
+        {
+            seen.push(it);
+        }
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "the run hangs");
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    if !status.success() {
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        panic!("{status}: {err}");
+    }
+    // The effects first: checkpoints every 4 iterations during the run, and one at its end;
+    // evaluations of 5 episodes.
+    assert_eq!(json(&ckpt)["iteration"], 10);
+    assert!(
+        seen.iter().all(|&i| i % 4 == 0 || i == 10),
+        "checkpoints seen at iterations {seen:?}"
+    );
+    let s = json(&run.join("summary.json"));
+    assert_eq!(s["iterations"], 10, "{s}");
+    assert_eq!(s["eval_episodes"], 5, "{s}");
+    // The resolved config says so.
+    let resolved = json(&run.join("run.json"));
+    assert_eq!(resolved["train"]["eval_episodes"], 5, "{resolved}");
+    assert_eq!(resolved["checkpoint_every"], 4, "{resolved}");
+    let toml = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(toml.contains("checkpoint_every = 4"), "{toml}");
+    assert!(toml.contains("eval_episodes = 5"), "{toml}");
+    // `zoac eval` takes the run's 5 episodes and gives its final evaluation again.
+    let out = run_ok(zoac().arg("eval").arg(&run));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains(": 5 episodes, mean return "), "{text}");
+    let fin = s["final_eval_return"].as_f64().unwrap();
+    assert!((eval_mean(&text) - fin).abs() < 1e-3, "{text} vs {fin}");
+    // With 3 episodes (the file's), the mean is another one.
+    let out = run_ok(zoac().arg("eval").arg(&run).args(["--episodes", "3"]));
+    let three = eval_mean(&String::from_utf8_lossy(&out.stdout));
+    assert!((three - fin).abs() > 1e-3, "{three} vs {fin}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
 #[test]
 fn same_seed_same_metrics_and_threads_do_not_matter() {
     let d = scratch("determinism");

@@ -265,17 +265,19 @@ fn is_root() -> bool {
         .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
 }
 
+/// Two ranks, one in each of two network namespaces, train over a veth pair: the run is the
+/// one-process run, and the bytes that crossed the pair are at least half of what rank 0
+/// counted. Needs root, so it is `#[ignore]`d (a plain `cargo test` lists it as ignored instead
+/// of passing it without running); scripts/test.sh runs it with `--ignored` as root or when
+/// `ZOAC_REQUIRE_NETNS` is set (CI: .ci/run), and then it fails, not skips, without root.
 #[test]
+#[ignore = "needs root (network namespaces); scripts/test.sh runs it as root and in CI"]
 fn ranks_in_two_network_namespaces_train_over_a_veth_pair() {
     have_mpirun();
-    if !is_root() {
-        assert!(
-            std::env::var_os("ZOAC_REQUIRE_NETNS").is_none(),
-            "ZOAC_REQUIRE_NETNS is set but the test does not run as root"
-        );
-        eprintln!("skipped: network namespaces need root (CI runs it as root)");
-        return;
-    }
+    assert!(
+        is_root(),
+        "network namespaces need root: run this test as root (CI does, with ZOAC_REQUIRE_NETNS=1)"
+    );
     let d = scratch("mpi-netns");
     let cfg = config(&d);
     let one = d.join("one");

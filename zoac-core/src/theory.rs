@@ -215,7 +215,7 @@ mod tests {
 
     #[test]
     fn trace_variance_by_hand() {
-        // Coordinates (1, 3) and (2, 2): variances 0.25 and 0.25.
+        // Coordinates (1, 3) and (2, 2): variances (E[x²] − (E x)²) 1 and 0, so the trace is 1.
         let v = trace_variance(&[vec![1.0, 2.0], vec![3.0, 2.0]]).unwrap();
         assert!((v - 1.0).abs() < 1e-12, "{v}");
         assert_eq!(trace_variance(&[]).unwrap(), 0.0);

@@ -7,7 +7,7 @@ use rand::{RngExt, SeedableRng};
 use zoac_core::normalizer::ObsNormalizer;
 use zoac_core::seed::ZRng;
 use zoac_core::{BoxSpace, Error, Parameterized, Policy};
-use zoac_policies::{PolicyError, PolicySpec, SavedPolicy};
+use zoac_policies::{NormalizedPolicy, PolicyError, PolicySpec, SavedPolicy};
 
 const OBS: usize = 11;
 const ACT: usize = 3;
@@ -240,6 +240,65 @@ fn save_and_load_files() {
         .collect();
     assert!(names.iter().all(|n| n.ends_with(".json")), "{names:?}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `NormalizedPolicy` (built directly, and by `SavedPolicy::into_normalized`) acts on
+/// `clip((raw − mean) / std)`: with a non-zero mean, stds other than 1 and observations of
+/// which some coordinates pass the clip, its actions along a sequence are, for every kind, the
+/// inner policy's on the observations normalized by hand (the identity normalizer of
+/// `save_and_load_files` would not see a normalizer that only clips).
+#[test]
+fn normalized_policy_subtracts_the_mean_and_divides_by_the_std_before_clipping() {
+    let mut rng = ZRng::seed_from_u64(21);
+    let clip = 3.0;
+    let norm = ObsNormalizer {
+        enabled: true,
+        mean: (0..OBS).map(|i| 0.7 * i as f64 - 3.0).collect(),
+        std: (0..OBS).map(|i| 0.3 + 0.45 * i as f64).collect(),
+        clip,
+    };
+    let (mut inside, mut clipped) = (0, 0);
+    for spec in specs() {
+        let mut p = build(&spec, 22);
+        p.set_params(&random_vec(&mut rng, p.num_params(), 1.0))
+            .unwrap();
+        let saved = SavedPolicy::from_policy(spec.clone(), &*p, bounds(), norm.clone()).unwrap();
+        let mut wrapped = [
+            saved.into_normalized().unwrap(),
+            NormalizedPolicy::new(p.clone(), norm.clone()).unwrap(),
+        ];
+        for w in &mut wrapped {
+            w.reset();
+        }
+        p.reset();
+        for _ in 0..30 {
+            let raw = random_vec(&mut rng, OBS, 6.0);
+            let x: Vec<f64> = raw
+                .iter()
+                .zip(&norm.mean)
+                .zip(&norm.std)
+                .map(|((r, m), s)| ((r - m) / s).clamp(-clip, clip))
+                .collect();
+            for v in &x {
+                if v.abs() < clip {
+                    inside += 1;
+                } else {
+                    clipped += 1;
+                }
+            }
+            let mut want = [0.0; ACT];
+            p.act(&x, &mut want).unwrap();
+            for w in &mut wrapped {
+                let mut got = [0.0; ACT];
+                w.act(&raw, &mut got).unwrap();
+                assert_eq!(got, want, "{}", spec.kind());
+            }
+        }
+    }
+    assert!(
+        inside > 100 && clipped > 100,
+        "{inside} inside, {clipped} clipped"
+    );
 }
 
 #[test]
