@@ -16,9 +16,27 @@
 # Your own MuJoCo 3.17.0: export MUJOCO_DYNAMIC_LINK_DIR=/abs/path/to/mujoco-3.17.0/lib before
 # running this script and cargo; the script then checks that folder and skips the MuJoCo wheel.
 #
+# A crate of yours outside this folder (a path dependency on zoac): run
+#   scripts/setup-mujoco.sh --cargo-config /abs/path/to/your-crate
+# which also writes your-crate/.cargo/config.toml with the same three settings as absolute paths
+# into this checkout (cargo reads a .cargo/config.toml only from the folder it runs in and its
+# parents, so this repository's own does not reach your crate). An existing file is not
+# overwritten: the settings are printed for you to merge.
+#
 # Idempotent: a second run only re-checks the sha256 of the unpacked files (well under a second).
 # Nothing is installed into Python: the wheels are only unpacked.
 set -euo pipefail
+
+CARGO_CONFIG_FOR=""
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --cargo-config)
+      [[ $# -ge 2 ]] || { echo "setup-mujoco: ERROR: --cargo-config needs a folder" >&2; exit 2; }
+      CARGO_CONFIG_FOR="$2"; shift 2 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "${BASH_SOURCE[0]}" | sed '$d'; exit 0 ;;
+    *) echo "setup-mujoco: ERROR: unknown argument '$1' (known: --cargo-config DIR, --help)" >&2; exit 2 ;;
+  esac
+done
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 TP="$ROOT/third_party"
@@ -142,3 +160,31 @@ if [[ $need_xml == 1 ]]; then
 fi
 
 say "ok: MuJoCo $MUJOCO_VERSION and the Gymnasium $GYM_VERSION models are in place"
+
+# ---- a cargo config for a crate outside this folder ---------------------------------------------
+if [[ -n "$CARGO_CONFIG_FOR" ]]; then
+  [[ -d "$CARGO_CONFIG_FOR" ]] || die "--cargo-config $CARGO_CONFIG_FOR: no such folder"
+  dir="$(cd "$CARGO_CONFIG_FOR" && pwd)"
+  libdir="${MUJOCO_DYNAMIC_LINK_DIR:-$ROOT/scripts/mujoco-lib}"
+  cfg="$(cat <<EOT
+# Written by $ROOT/scripts/setup-mujoco.sh --cargo-config: where zoac's MuJoCo tasks find the
+# library (build and run time) and the Gymnasium models. Same settings as that checkout's own
+# .cargo/config.toml, as absolute paths. An environment variable of the same name wins.
+[env]
+MUJOCO_DYNAMIC_LINK_DIR = "$libdir"
+ZOAC_MUJOCO_ASSETS = "$ROOT/third_party/mujoco/assets"
+
+# Writes MUJOCO_DYNAMIC_LINK_DIR into the run path of every binary cargo links here.
+[target.x86_64-unknown-linux-gnu]
+linker = "$ROOT/scripts/mujoco-rpath-cc.sh"
+EOT
+)"
+  if [[ -e "$dir/.cargo/config.toml" ]]; then
+    say "$dir/.cargo/config.toml exists; not overwritten. Merge these settings into it:"
+    printf '%s\n' "$cfg"
+  else
+    mkdir -p "$dir/.cargo"
+    printf '%s\n' "$cfg" > "$dir/.cargo/config.toml"
+    say "wrote $dir/.cargo/config.toml"
+  fi
+fi

@@ -297,6 +297,27 @@ fn line_of(text: &str, at: usize) -> usize {
         + 1
 }
 
+/// The line to report for a decoding error at byte `at`. A table read through a tagged enum
+/// (`[train.algorithm]`, `[policy]`) reports its unknown keys at the table, so for "unknown
+/// field `k`" the first line from `at` on that sets `k` is named instead, when there is one.
+fn error_line(text: &str, at: usize, message: &str) -> usize {
+    let start = line_of(text, at);
+    let key = message
+        .split_once("unknown field `")
+        .and_then(|(_, rest)| rest.split_once('`'))
+        .map(|(k, _)| k);
+    let Some(key) = key else { return start };
+    text.lines()
+        .enumerate()
+        .skip(start - 1)
+        .find(|(_, l)| {
+            l.trim_start()
+                .strip_prefix(key)
+                .is_some_and(|r| r.trim_start().starts_with('='))
+        })
+        .map_or(start, |(i, _)| i + 1)
+}
+
 /// A TOML value as JSON for the task registry. TOML's `inf`, `-inf` and `nan` become the
 /// strings `"inf"`, `"-inf"` and `"nan"`, which the tasks' range fields read (JSON has no
 /// such numbers: `serde_json` would make them `null`, and the task's error would name
@@ -353,7 +374,7 @@ impl RunConfig {
             path: path.to_string(),
             line: e
                 .span()
-                .map(|s| format!(" line {}", line_of(text, s.start)))
+                .map(|s| format!(" line {}", error_line(text, s.start, e.message())))
                 .unwrap_or_default(),
             message: e.message().trim().replace('\n', "; "),
         })
@@ -432,6 +453,27 @@ impl RunConfig {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::*;
+
+    /// An unknown key inside a tagged table is reported at its own line, not the table's
+    /// (the decoder's span points at the table); other errors keep the decoder's line.
+    #[test]
+    fn unknown_keys_are_reported_at_their_line() {
+        let text = "env = \"Pendulum-v1\"\n[train.algorithm]\nname = \"zoac\"\n\nsigmaa = 0.1\n";
+        let e = RunConfig::from_toml(text, "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.toml line 5: unknown field `sigmaa`"), "{e}");
+        let text = "env = \"Pendulum-v1\"\n[policy]\nkind = \"linear\"\nbias = 3\n";
+        let e = RunConfig::from_toml(text, "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.toml line "), "{e}");
+        let text = "env = \"Pendulum-v1\"\nsteps = \"many\"\n";
+        let e = RunConfig::from_toml(text, "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.toml line 2:"), "{e}");
+    }
 
     #[test]
     fn default_is_the_papers_hopper_linear() {

@@ -444,19 +444,26 @@ fn run_one(
         ))
     };
     if !quiet {
-        let at = best_at
-            .map(|o| format!(" (iteration {}, at {} steps)", o.iteration, o.env_steps))
-            .unwrap_or_default();
+        let best = match best_at {
+            // The final evaluation stood in: none was within the budget.
+            Some(o) if o.env_steps > cfg.steps => format!(
+                "no evaluation within {} steps (policy_best.json is the final policy; a smaller --eval-every evaluates more often)",
+                cfg.steps
+            ),
+            Some(o) => format!(
+                "best within {} steps {best_eval:.2} (iteration {}, at {} steps)",
+                cfg.steps, o.iteration, o.env_steps
+            ),
+            None => format!("best within {} steps {best_eval:.2}", cfg.steps),
+        };
         println!(
-            "{}: {} iterations, {} steps in {:.1} s ({:.0} steps/s); final eval return {:.2}, best within {} steps {:.2}{at}",
+            "{}: {} iterations, {} steps in {:.1} s ({:.0} steps/s); final eval return {:.2}, {best}",
             dir.display(),
             summary.iterations,
             summary.env_steps,
             summary.wall_time_s,
             summary.steps_per_s,
             final_eval,
-            cfg.steps,
-            best_eval
         );
     }
     if interrupted {

@@ -52,8 +52,10 @@ pub use trainer::{
 pub mod prelude {
     pub use crate::config::{Algorithm, ArsConfig, EsConfig, Shaping, TrainConfig, ZoacConfig};
     pub use crate::critic::Critic;
-    pub use crate::env::{Env, EnvFactory, Step};
+    pub use crate::env::{BoxSpace, Env, EnvFactory, Step};
     pub use crate::error::{Error, Result};
+    pub use crate::mlp_critic::MlpCriticConfig;
+    pub use crate::optim::AdamConfig;
     pub use crate::policy::{Parameterized, Policy};
-    pub use crate::trainer::{Checkpoint, IterReport, RunLimits, Trainer};
+    pub use crate::trainer::{Checkpoint, Control, IterReport, RunLimits, Trainer};
 }
