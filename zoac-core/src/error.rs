@@ -36,6 +36,25 @@ pub enum Error {
         /// The value (NaN or ±inf).
         value: f64,
     },
+    /// A failure inside a training rollout, with where it happened: the worker, the iteration,
+    /// the worker's episode (its reset seed derives from this number) and the step of that
+    /// episode being taken (0 for its reset).
+    #[error(
+        "in the rollout of worker {worker}, iteration {iteration}, its episode {episode}, step {step}: {source}"
+    )]
+    Rollout {
+        /// The worker.
+        worker: usize,
+        /// The iteration (0 for the first).
+        iteration: u64,
+        /// The worker's episode number.
+        episode: u64,
+        /// Steps of that episode taken before the failing one.
+        step: u64,
+        /// What went wrong.
+        #[source]
+        source: Box<Error>,
+    },
     /// Policy and task disagree on sizes.
     #[error("policy does not fit the task: policy {what} is {policy}, task has {env}")]
     SizeMismatch {

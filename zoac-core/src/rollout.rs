@@ -215,12 +215,13 @@ impl<E: Env, P: Policy> Worker<E, P> {
             0,
         );
         self.episode_index += 1;
+        // Zeroed first, so that a failing reset is reported at step 0 of its episode.
+        self.episode_return = 0.0;
+        self.episode_len = 0;
         self.env.reset(Some(s), &mut self.raw)?;
         check_finite("observation", &self.raw)?;
         self.stat.push(&self.raw);
         self.policy.reset();
-        self.episode_return = 0.0;
-        self.episode_len = 0;
         self.needs_reset = false;
         Ok(())
     }
@@ -257,7 +258,23 @@ impl<E: Env, P: Policy> Worker<E, P> {
     /// `true` when it is complete (its bootstrap rows then follow the step rows in `obs`).
     /// Running a rollout in parts, on any threads, gives what running it at once gives: the
     /// worker carries its streams and its episode from part to part.
+    ///
+    /// # Errors
+    /// [`Error::Rollout`] naming the worker, iteration, episode and step, around what the
+    /// task, the policy or a finiteness check reported.
     pub fn advance(&mut self, ctx: &RolloutCtx<'_>, max_segments: usize) -> Result<bool> {
+        self.advance_segments(ctx, max_segments)
+            .map_err(|e| Error::Rollout {
+                worker: self.id,
+                iteration: ctx.iteration,
+                // The running episode: the counter moved on at its reset.
+                episode: self.episode_index.saturating_sub(1),
+                step: self.episode_len,
+                source: Box::new(e),
+            })
+    }
+
+    fn advance_segments(&mut self, ctx: &RolloutCtx<'_>, max_segments: usize) -> Result<bool> {
         let d = self.theta_buf.len();
         let stop = self
             .cursor

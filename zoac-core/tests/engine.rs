@@ -392,6 +392,12 @@ fn errors_are_reported_not_carried() {
     .unwrap();
     let e = t.iterate().unwrap_err().to_string();
     assert!(e.contains("non-finite reward"), "{e}");
+    // Where: every worker's first episode pays NaN on its third step; the lowest worker's
+    // error is the one reported.
+    assert!(
+        e.starts_with("in the rollout of worker 0, iteration 0, its episode 0, step 2:"),
+        "{e}"
+    );
     // Invalid settings.
     let mut c = zoac_config(1);
     if let Algorithm::Zoac(z) = &mut c.algorithm {
