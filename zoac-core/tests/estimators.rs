@@ -21,39 +21,15 @@
 
 #[path = "common/bandit.rs"]
 mod bandit;
-use bandit::{Bandit, D, Direct, TARGET};
+use bandit::{Bandit, D, Direct, TARGET, bandit_config, norm, one_iteration};
 
 use zoac_core::mlp_critic::MlpCriticConfig;
 use zoac_core::optim::AdamConfig;
-use zoac_core::{
-    Algorithm, ArsConfig, EsConfig, IterReport, Shaping, TrainConfig, Trainer, ZoacConfig,
-};
+use zoac_core::{Algorithm, ArsConfig, EsConfig, Shaping, ZoacConfig};
 
 /// ∇r at θ = 0.
 fn grad_r() -> [f64; D] {
     TARGET.map(|t| 2.0 * t)
-}
-
-fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
-/// One iteration from θ = 0 on episodes of `len` steps: (Δθ, the report).
-fn one_iteration(config: TrainConfig, len: usize) -> (Vec<f64>, IterReport) {
-    let mut t = Trainer::new(config, move || Ok(Bandit { t: 0, len }), Direct([0.0; D])).unwrap();
-    assert_eq!(t.theta(), [0.0; D]);
-    let r = t.iterate().unwrap();
-    (t.theta().to_vec(), r)
-}
-
-fn base(algorithm: Algorithm) -> TrainConfig {
-    TrainConfig {
-        seed: 17,
-        algorithm,
-        noise_table_size: 100_000,
-        eval_every: 0,
-        ..TrainConfig::default()
-    }
 }
 
 /// `|ĝ|` is `|g|` within sampling error, and Adam's first step is `lr · sign(g)`: uphill, by
@@ -72,7 +48,7 @@ fn check_adam_step(what: &str, dtheta: &[f64], grad_norm: f64, g: &[f64], lr: f6
 #[test]
 fn es_estimates_the_gradient_of_the_return() {
     let (len, lr) = (10, 0.01);
-    let config = base(Algorithm::Es(EsConfig {
+    let config = bandit_config(Algorithm::Es(EsConfig {
         workers: 2,
         directions: 512,
         sigma: 0.02,
@@ -84,7 +60,7 @@ fn es_estimates_the_gradient_of_the_return() {
         shaping: Shaping::None,
         reward_shift: 0.0,
     }));
-    let (dtheta, r) = one_iteration(config, len);
+    let (dtheta, r) = one_iteration(config, [0.0; D], len);
     let g = grad_r().map(|x| x * len as f64);
     check_adam_step("ES", &dtheta, r.grad_norm, &g, lr);
     assert_eq!(r.iter_steps, 2 * 512 * len as u64);
@@ -97,7 +73,7 @@ fn zoac_estimates_the_segment_advantage_gradient() {
     let c: f64 = (0..n).map(|k| (gamma * lambda).powi(k as i32)).sum();
     let g = grad_r().map(|x| x * c);
     for use_critic in [false, true] {
-        let config = base(Algorithm::Zoac(ZoacConfig {
+        let config = bandit_config(Algorithm::Zoac(ZoacConfig {
             workers: 2,
             rollout_len: n,
             segments: 512,
@@ -118,7 +94,7 @@ fn zoac_estimates_the_segment_advantage_gradient() {
             ..ZoacConfig::default()
         }));
         // Episodes outlast the iteration (512 segments of 5 steps), so no segment is cut.
-        let (dtheta, r) = one_iteration(config, 10_000);
+        let (dtheta, r) = one_iteration(config, [0.0; D], 10_000);
         let what = format!("ZOAC, critic {use_critic}");
         check_adam_step(&what, &dtheta, r.grad_norm, &g, lr);
         assert_eq!(r.iter_steps, 2 * 512 * n as u64, "{what}");
@@ -128,7 +104,7 @@ fn zoac_estimates_the_segment_advantage_gradient() {
 #[test]
 fn ars_steps_along_the_gradient() {
     let (len, alpha) = (10, 0.01);
-    let config = base(Algorithm::Ars(ArsConfig {
+    let config = bandit_config(Algorithm::Ars(ArsConfig {
         workers: 2,
         directions: 512,
         top_b: 512,
@@ -136,7 +112,7 @@ fn ars_steps_along_the_gradient() {
         step_size: alpha,
         reward_shift: 0.0,
     }));
-    let (dtheta, r) = one_iteration(config, len);
+    let (dtheta, r) = one_iteration(config, [0.0; D], len);
     let g = grad_r();
     let cos = dtheta.iter().zip(&g).map(|(a, b)| a * b).sum::<f64>() / (norm(&dtheta) * norm(&g));
     assert!(cos > 0.95, "cos(Δθ, g) = {cos}");

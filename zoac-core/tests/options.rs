@@ -21,7 +21,7 @@
 
 #[path = "common/bandit.rs"]
 mod bandit;
-use bandit::{Bandit, D, Direct, reward};
+use bandit::{Bandit, D, Direct, SEED, TABLE, bandit_config, norm, one_iteration, reward};
 
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, Normal, StandardNormal};
@@ -32,12 +32,10 @@ use zoac_core::seed::{Stream, rng_for};
 use zoac_core::trainer::{EpisodeNoise, run_episode};
 use zoac_core::{
     Algorithm, ArsConfig, BoxSpace, Control, Env, EsConfig, IterReport, ObsNormalizer,
-    Parameterized, Policy, Result, RunLimits, Shaping, SiftBy, Step, StopReason, TrainConfig,
-    Trainer, ZoacConfig,
+    Parameterized, Policy, Result, RunLimits, Shaping, SiftBy, Step, StopReason, Trainer,
+    ZoacConfig,
 };
 
-const SEED: u64 = 17;
-const TABLE: usize = 100_000;
 /// Adam's first step with these is `−lr · s / (|s| + ε)` exactly (no moment decay).
 const ADAM: AdamConfig = AdamConfig {
     lr: 100.0,
@@ -47,16 +45,6 @@ const ADAM: AdamConfig = AdamConfig {
 };
 /// Episodes longer than any iteration here: none ends.
 const ENDLESS: usize = 1_000_000;
-
-fn train_config(algorithm: Algorithm) -> TrainConfig {
-    TrainConfig {
-        seed: SEED,
-        algorithm,
-        noise_table_size: TABLE,
-        eval_every: 0,
-        ..TrainConfig::default()
-    }
-}
 
 /// ZOAC without a critic on 2 workers × 8 segments of 5 steps, raw advantages, `change` applied.
 fn zoac(change: impl FnOnce(&mut ZoacConfig)) -> ZoacConfig {
@@ -75,15 +63,6 @@ fn zoac(change: impl FnOnce(&mut ZoacConfig)) -> ZoacConfig {
     };
     change(&mut z);
     z
-}
-
-/// One iteration from `theta0` on episodes of `len` steps: (Δθ, the report).
-fn one_iteration(config: TrainConfig, theta0: [f64; D], len: usize) -> (Vec<f64>, IterReport) {
-    let mut t = Trainer::new(config, move || Ok(Bandit { t: 0, len }), Direct(theta0)).unwrap();
-    assert_eq!(t.theta(), theta0);
-    let r = t.iterate().unwrap();
-    let dtheta = t.theta().iter().zip(theta0).map(|(a, b)| a - b).collect();
-    (dtheta, r)
 }
 
 /// One replayed segment (ZOAC) or episode (ES / ARS): its noise `ε`, its sign and its weight
@@ -242,10 +221,6 @@ fn adam_step(s: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
 /// `got` equals `want` to 1e-10 relative to the larger of 1 and `|want|`.
 fn assert_close(what: &str, got: &[f64], want: &[f64]) {
     assert_eq!(got.len(), want.len(), "{what}");
@@ -301,7 +276,7 @@ fn zoac_without_gae_weights_the_segment_by_gamma() {
     for use_gae in [false, true] {
         let z = zoac(|z| z.use_gae = use_gae);
         let (dtheta, r) =
-            one_iteration(train_config(Algorithm::Zoac(z.clone())), [0.0; D], ENDLESS);
+            one_iteration(bandit_config(Algorithm::Zoac(z.clone())), [0.0; D], ENDLESS);
         let replay = replay_zoac(&z, &[0.0; D], ENDLESS);
         let n = replay.segs.len();
         assert_eq!(n, 16);
@@ -333,7 +308,7 @@ fn zoac_top_b_keeps_the_best_segments() {
             z.top_b_by = by;
         });
         let theta0 = [0.1, 0.0, -0.1, 0.2];
-        let (dtheta, r) = one_iteration(train_config(Algorithm::Zoac(z.clone())), theta0, ENDLESS);
+        let (dtheta, r) = one_iteration(bandit_config(Algorithm::Zoac(z.clone())), theta0, ENDLESS);
         let replay = replay_zoac(&z, &theta0, ENDLESS);
         let keys: Vec<f64> = replay
             .segs
@@ -367,7 +342,7 @@ fn zoac_top_b_keeps_the_best_segments() {
 #[test]
 fn zoac_action_noise_follows_its_stream() {
     let z = zoac(|z| z.action_noise = 0.3);
-    let (dtheta, r) = one_iteration(train_config(Algorithm::Zoac(z.clone())), [0.0; D], ENDLESS);
+    let (dtheta, r) = one_iteration(bandit_config(Algorithm::Zoac(z.clone())), [0.0; D], ENDLESS);
     let replay = replay_zoac(&z, &[0.0; D], ENDLESS);
     check_zoac_step("action_noise 0.3", &z, &replay, |_| true, 16, &dtheta, &r);
     // Without the noise the antithetic pairs would give another step (the test has teeth).
@@ -393,7 +368,7 @@ fn zoac_reward_shift_is_subtracted_from_training_rewards() {
         z.antithetic = false;
         z.reward_shift = 2.5;
     });
-    let (dtheta, r) = one_iteration(train_config(Algorithm::Zoac(z.clone())), [0.0; D], ENDLESS);
+    let (dtheta, r) = one_iteration(bandit_config(Algorithm::Zoac(z.clone())), [0.0; D], ENDLESS);
     let replay = replay_zoac(&z, &[0.0; D], ENDLESS);
     check_zoac_step("reward_shift 2.5", &z, &replay, |_| true, 16, &dtheta, &r);
 }
@@ -414,7 +389,7 @@ fn es_l2_decays_the_parameters() {
         shaping: Shaping::None,
         reward_shift: 0.0,
     };
-    let (dtheta, r) = one_iteration(train_config(Algorithm::Es(e)), theta0, len);
+    let (dtheta, r) = one_iteration(bandit_config(Algorithm::Es(e)), theta0, len);
     let replay = replay_episodic(2, directions, sigma, 0.0, &theta0, len);
     let g = weighted_sum(
         &replay.segs,
@@ -441,7 +416,7 @@ fn ars_top_b_keeps_the_best_directions() {
         step_size: alpha,
         reward_shift: 0.0,
     };
-    let (dtheta, r) = one_iteration(train_config(Algorithm::Ars(a)), theta0, len);
+    let (dtheta, r) = one_iteration(bandit_config(Algorithm::Ars(a)), theta0, len);
     let replay = replay_episodic(3, directions, sigma, 0.0, &theta0, len);
     let pair = |p: usize| (&replay.segs[2 * p], &replay.segs[2 * p + 1]);
     let best: Vec<f64> = (0..directions)
@@ -484,14 +459,14 @@ fn train_return_is_the_mean_of_the_completed_episodes() {
         shaping: Shaping::CenteredRank,
         reward_shift: 0.7,
     };
-    let (_, r) = one_iteration(train_config(Algorithm::Es(e)), theta0, 3);
+    let (_, r) = one_iteration(bandit_config(Algorithm::Es(e)), theta0, 3);
     let replay = replay_episodic(2, 5, 0.1, 0.7, &theta0, 3);
     assert_eq!(replay.completed.len(), 10);
     let mean = replay.completed.iter().sum::<f64>() / 10.0;
     assert_close1("ES train_return", r.train_return.unwrap(), mean);
 
     let z = zoac(|z| z.reward_shift = 0.7);
-    let (_, r) = one_iteration(train_config(Algorithm::Zoac(z.clone())), theta0, 12);
+    let (_, r) = one_iteration(bandit_config(Algorithm::Zoac(z.clone())), theta0, 12);
     let replay = replay_zoac(&z, &theta0, 12);
     assert_eq!(replay.completed.len(), 4);
     assert_eq!(replay.steps, 2 * (5 + 5 + 2 + 5 + 5 + 2 + 5 + 5));
@@ -509,7 +484,7 @@ fn time_limit_stops_the_run() {
     let make = || {
         let z = zoac(|_| {});
         Trainer::new(
-            train_config(Algorithm::Zoac(z)),
+            bandit_config(Algorithm::Zoac(z)),
             || Ok(Bandit { t: 0, len: ENDLESS }),
             Direct([0.0; D]),
         )

@@ -4,7 +4,9 @@
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use zoac_core::error::check_len;
-use zoac_core::{BoxSpace, Env, Parameterized, Policy, Result, Step};
+use zoac_core::{
+    Algorithm, BoxSpace, Env, IterReport, Parameterized, Policy, Result, Step, TrainConfig, Trainer,
+};
 
 pub const D: usize = 4;
 pub const TARGET: [f64; D] = [0.5, -0.5, 0.5, -0.5];
@@ -91,4 +93,34 @@ impl Policy for Direct {
     fn clone_box(&self) -> Box<dyn Policy> {
         Box::new(self.clone())
     }
+}
+
+/// The run seed of [`bandit_config`].
+pub const SEED: u64 = 17;
+/// The noise-table size of [`bandit_config`].
+pub const TABLE: usize = 100_000;
+
+/// The tests' run settings: seed [`SEED`], a noise table of [`TABLE`], no evaluation.
+pub fn bandit_config(algorithm: Algorithm) -> TrainConfig {
+    TrainConfig {
+        seed: SEED,
+        algorithm,
+        noise_table_size: TABLE,
+        eval_every: 0,
+        ..TrainConfig::default()
+    }
+}
+
+/// One iteration from `theta0` on episodes of `len` steps: (Δθ, the report).
+pub fn one_iteration(config: TrainConfig, theta0: [f64; D], len: usize) -> (Vec<f64>, IterReport) {
+    let mut t = Trainer::new(config, move || Ok(Bandit { t: 0, len }), Direct(theta0)).unwrap();
+    assert_eq!(t.theta(), theta0);
+    let r = t.iterate().unwrap();
+    let dtheta = t.theta().iter().zip(theta0).map(|(a, b)| a - b).collect();
+    (dtheta, r)
+}
+
+/// Euclidean norm.
+pub fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
