@@ -401,6 +401,21 @@ fn draw_curves<DB: DrawingBackend>(
                 plotters::element::DashedPathElement::new(vec![(x, y), (x + 20, y)], on, off, style)
             }),
         };
+        // A band of one point (a single evaluation, or runs that share one step) draws no line
+        // segment: mark it, with its spread as a vertical bar when there are several runs.
+        if let [(x, m, lo, hi)] = b.points[..] {
+            if b.runs > 1 && lo.is_finite() && hi.is_finite() {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(x, lo), (x, hi)],
+                        color.stroke_width(2),
+                    )))
+                    .map_err(e)?;
+            }
+            chart
+                .draw_series(std::iter::once(Circle::new((x, m), 5, color.filled())))
+                .map_err(e)?;
+        }
     }
     chart
         .configure_series_labels()
@@ -789,6 +804,45 @@ mod tests {
         for i in 0..17 {
             assert!(svg.contains(&format!("\ns{i} (n=1)\n")), "legend of s{i}");
         }
+    }
+
+    #[test]
+    fn a_single_evaluation_is_marked() {
+        let draw = |bands: &[Band]| {
+            ensure_font(Path::new("t.svg")).unwrap();
+            let mut svg = String::new();
+            draw_curves(
+                SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area(),
+                bands,
+                "t",
+                "y",
+            )
+            .unwrap();
+            svg
+        };
+        let one = |runs, points: Vec<(f64, f64, f64, f64)>| Band {
+            label: "x".into(),
+            runs,
+            points,
+        };
+        // One run, one point: a marker and no bar.
+        let svg = draw(&[one(1, vec![(20_000.0, 135.7, 135.7, 135.7)])]);
+        assert_eq!(svg.matches("<circle").count(), 1, "{svg}");
+        // Three runs at one step: the marker and its interval as a bar (one more line in the
+        // series' colour; the grid lines differ with the axis range).
+        let c = COLORS[0];
+        let hex = format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
+        let bars = |svg: &str| {
+            svg.lines()
+                .filter(|l| l.contains("<polyline") && l.contains(&hex))
+                .count()
+        };
+        let with_bar = draw(&[one(3, vec![(20_000.0, 135.7, 120.0, 150.0)])]);
+        assert_eq!(with_bar.matches("<circle").count(), 1);
+        assert_eq!(bars(&with_bar), bars(&svg) + 1);
+        // A curve of several points has no markers.
+        let curve = draw(&[one(1, vec![(0.0, 1.0, 1.0, 1.0), (10.0, 2.0, 2.0, 2.0)])]);
+        assert_eq!(curve.matches("<circle").count(), 0);
     }
 
     #[test]

@@ -10,9 +10,9 @@
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
 use serde::{Deserialize, Serialize};
-use zoac_core::error::check_len;
-use zoac_core::{BoxSpace, Parameterized, Policy};
-use zoac_policies::{Linear, LinearConfig};
+use zoac::core::error::check_len;
+use zoac::core::{BoxSpace, Parameterized, Policy};
+use zoac::policies::{Linear, LinearConfig};
 
 /// Why a [`BangBang`] cannot be built.
 #[derive(Debug, thiserror::Error)]
@@ -120,10 +120,10 @@ impl Parameterized for BangBang {
     fn num_params(&self) -> usize {
         self.surfaces.num_params()
     }
-    fn params_into(&self, out: &mut [f64]) -> zoac_core::Result<()> {
+    fn params_into(&self, out: &mut [f64]) -> zoac::core::Result<()> {
         self.surfaces.params_into(out)
     }
-    fn set_params(&mut self, params: &[f64]) -> zoac_core::Result<()> {
+    fn set_params(&mut self, params: &[f64]) -> zoac::core::Result<()> {
         self.surfaces.set_params(params)
     }
 }
@@ -137,7 +137,7 @@ impl Policy for BangBang {
     fn act_dim(&self) -> usize {
         self.surfaces.act_dim()
     }
-    fn act(&mut self, obs: &[f64], action: &mut [f64]) -> zoac_core::Result<()> {
+    fn act(&mut self, obs: &[f64], action: &mut [f64]) -> zoac::core::Result<()> {
         check_len("action", self.sigma.len(), action.len())?;
         self.surfaces.act(obs, &mut self.sigma)?; // checks the observation length
         for (((a, &sigma), &lo), &hi) in action
@@ -166,7 +166,7 @@ impl Policy for BangBang {
 mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
-    use zoac_core::Error;
+    use zoac::core::Error;
 
     fn two_channels() -> BangBang {
         let bounds = BoxSpace {

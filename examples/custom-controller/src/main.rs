@@ -2,10 +2,10 @@
 //!
 //! `cargo run --release -- [max env steps] [seed]`
 use custom_controller::{BangBang, BangBangConfig};
-use zoac_core::{
+use zoac::core::{
     Algorithm, Control, Env, IterReport, Parameterized, RunLimits, TrainConfig, Trainer, ZoacConfig,
 };
-use zoac_envs::classic::MountainCarContinuous;
+use zoac::envs::classic::MountainCarContinuous;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);

@@ -5,8 +5,8 @@
 #![allow(clippy::unwrap_used)]
 
 use custom_controller::{BangBang, BangBangConfig};
-use zoac_core::{Algorithm, Env, RunLimits, StopReason, TrainConfig, Trainer, ZoacConfig};
-use zoac_envs::classic::MountainCarContinuous;
+use zoac::core::{Algorithm, Env, RunLimits, StopReason, TrainConfig, Trainer, ZoacConfig};
+use zoac::envs::classic::MountainCarContinuous;
 
 #[test]
 fn bang_bang_learns_mountain_car() {
