@@ -50,7 +50,7 @@ use std::collections::VecDeque;
 use std::ops::Range;
 use std::path::Path;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// A mutex's contents; a panic while another thread held it does not make them unusable here
@@ -1153,8 +1153,13 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                     )
                     .map(|r| r.0)
                 })
-                .collect::<Result<Vec<f64>>>()?;
-            rets.extend(chunk_rets);
+                // Every episode's result, in order, so that the error reported is the first
+                // failing episode's whatever the schedule (a `Result` collect stops at
+                // whichever failure a thread meets first).
+                .collect::<Vec<Result<f64>>>();
+            for r in chunk_rets {
+                rets.push(r?);
+            }
             if let (Some((gamma, map)), Some(critic)) = (bias, self.critic.as_mut()) {
                 for slot in &mut self.eval_slots[..n] {
                     sums.extend(episode_bias_sums(slot, critic, gamma, map, horizon)?);
@@ -1524,20 +1529,23 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         // One small allocation per iteration (n references), none per step.
         let queue = std::sync::Mutex::new(workers.iter_mut().collect::<VecDeque<_>>());
         let take = || locked(&queue).pop_front();
-        let failed = AtomicBool::new(false);
+        // The error reported is the lowest failing worker's, as on one thread (workers in
+        // order, stopping at the first failure), whatever the schedule: once worker k fails,
+        // the workers above k are dropped from the queue and those below it run on, since one
+        // of them may fail too. A worker's failure depends only on its own streams and episode.
+        let lowest_failed = AtomicUsize::new(usize::MAX);
         let first_error = std::sync::Mutex::new(None::<(usize, Error)>);
         (0..lanes).into_par_iter().for_each(|_| {
             while let Some(w) = take() {
-                if failed.load(Ordering::Relaxed) {
-                    break;
+                if w.id > lowest_failed.load(Ordering::Relaxed) {
+                    continue;
                 }
                 match w.advance(ctx, 1) {
                     Ok(true) => {}
                     Ok(false) => locked(&queue).push_back(w),
                     Err(e) => {
-                        failed.store(true, Ordering::Relaxed);
+                        lowest_failed.fetch_min(w.id, Ordering::Relaxed);
                         let mut first = locked(&first_error);
-                        // The lowest worker's error, whichever thread saw it first.
                         if first.as_ref().is_none_or(|(id, _)| w.id < *id) {
                             *first = Some((w.id, e));
                         }

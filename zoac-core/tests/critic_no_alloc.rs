@@ -67,13 +67,15 @@ fn data(rows: usize, d: usize) -> (Vec<f64>, Vec<f64>) {
 /// Runs fits and values after a warm-up and returns the allocations they made.
 /// `mm_per_step`: products that go through matrixmultiply (all dims > 5) per minibatch step of
 /// 234 rows and of 34 rows (fitted on one thread, being narrower than 64); `mm_per_chunk`: per
-/// `values` chunk (of at most 512 rows). On several threads a product split into parts is one
-/// product per part.
+/// `values` chunk (of at most 512 rows); `mm_per_row`: per `values` of one row, which is padded
+/// to 6 rows (`SMALL_DIM + 1`), so its products are as wide as a batch's and never split. On
+/// several threads a product split into parts is one product per part.
 fn check<T: zoac_core::mlp_critic::CriticScalar>(
     obs_dim: usize,
     hidden: Vec<usize>,
     mm_per_step: (usize, usize),
     mm_per_chunk: usize,
+    mm_per_row: usize,
 ) {
     let (obs, targets) = data(700, obs_dim);
     let cfg = MlpCriticConfig {
@@ -98,11 +100,12 @@ fn check<T: zoac_core::mlp_critic::CriticScalar>(
             .fit(&obs[..100 * obs_dim], &targets[..100], &mut rng)
             .unwrap()
             .steps;
-        // One row: thin products only.
+        // One row, padded to 6.
         c.values(&obs[..obs_dim], &mut out[..1]).unwrap();
     }
     assert_eq!((steps, small_steps), (3 * 9, 3 * 9));
-    let expected = steps * mm_per_step.0 + small_steps * mm_per_step.1 + 3 * 2 * mm_per_chunk;
+    let expected =
+        steps * mm_per_step.0 + small_steps * mm_per_step.1 + 3 * 2 * mm_per_chunk + 3 * mm_per_row;
     assert_eq!(
         allocations() - before,
         expected,
@@ -127,30 +130,30 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
     let k = zoac_core::simd::available();
     on_pool(1, || {
         // The paper's critic: per step the two forward products, ∂W for both hidden layers
-        // and Wᵀδ into the first one; per values chunk the two forward products. With the
-        // kernel: ∂W of the second layer at 234 rows (transposed B, inner dimension 234,
-        // 256 columns) and Wᵀδ (row-major A) at 234 rows; at 34 rows Wᵀδ reads the critic's
-        // `Wᵀ` copy with the kernel too.
+        // and Wᵀδ into the first one; per values chunk, and per padded row, the two forward
+        // products. With the kernel: ∂W of the second layer at 234 rows (transposed B, inner
+        // dimension 234, 256 columns) and Wᵀδ (row-major A) at 234 rows; at 34 rows Wᵀδ
+        // reads the critic's `Wᵀ` copy with the kernel too.
         if k {
-            check::<f32>(11, vec![256, 256], (2, 0), 0);
+            check::<f32>(11, vec![256, 256], (2, 0), 0, 0);
         } else {
-            check::<f32>(11, vec![256, 256], (5, 5), 2);
+            check::<f32>(11, vec![256, 256], (5, 5), 2, 2);
         }
         // Thin layers (every product through the plain loop): nothing at all. f64 too.
-        check::<f64>(3, vec![4, 5], (0, 0), 0);
-        check::<f32>(2, vec![], (0, 0), 0);
+        check::<f64>(3, vec![4, 5], (0, 0), 0, 0);
+        check::<f32>(2, vec![], (0, 0), 0, 0);
     });
     on_pool(2, || {
         // Every product split in two: both forward products and Wᵀδ by samples, ∂W of the
         // second layer by its 256 input columns, ∂W of the first (11 inputs) by its rows.
         // With the kernel: ∂W of the second layer and Wᵀδ at 234 rows; nothing at 34 (one
-        // thread, the `Wᵀ` copy as above).
+        // thread, the `Wᵀ` copy as above). A padded row of 6 samples is not split.
         if k {
-            check::<f32>(11, vec![256, 256], (2 + 2, 0), 0);
+            check::<f32>(11, vec![256, 256], (2 + 2, 0), 0, 0);
         } else {
-            check::<f32>(11, vec![256, 256], (2 + 2 + 2 + 2 + 2, 5), 4);
+            check::<f32>(11, vec![256, 256], (2 + 2 + 2 + 2 + 2, 5), 4, 2);
         }
-        check::<f64>(3, vec![4, 5], (0, 0), 0);
-        check::<f32>(2, vec![], (0, 0), 0);
+        check::<f64>(3, vec![4, 5], (0, 0), 0, 0);
+        check::<f32>(2, vec![], (0, 0), 0, 0);
     });
 }

@@ -411,6 +411,41 @@ fn errors_are_reported_not_carried() {
     assert!(e.contains("noise_table_size"), "{e}");
 }
 
+#[test]
+fn the_lowest_failing_worker_is_reported_on_any_pool() {
+    // Worker 0 (the first task made) pays NaN late in its first episode, at its 30th step;
+    // workers 1 and 2 at their first step. On several threads the rollouts go round robin, so
+    // workers 1 and 2 fail long before worker 0 does; the error must still be worker 0's, as
+    // on one thread, where the workers run in order.
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let made = std::sync::atomic::AtomicUsize::new(0);
+            let factory = move || {
+                let k = made.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let mut r = Reach::new(40);
+                r.nan_at = Some(if k == 0 { 30 } else { 1 });
+                Ok(r)
+            };
+            let mut t = Trainer::new(zoac_config(1), factory, lin()).unwrap();
+            t.iterate().unwrap_err().to_string()
+        })
+    };
+    let one = run(1);
+    assert!(
+        one.starts_with("in the rollout of worker 0, iteration 0, its episode 0, step 29:"),
+        "{one}"
+    );
+    for threads in [2, 3] {
+        for _ in 0..20 {
+            assert_eq!(run(threads), one, "{threads} threads");
+        }
+    }
+}
+
 /// `Reach` that breaks the `Env` contract as a user's task might: `obs_dim` observations (the
 /// extra ones 0), a declared time limit it may not keep (`truncate: false`), observations
 /// scaled by `scale`.
