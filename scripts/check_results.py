@@ -181,7 +181,13 @@ def check_seed_subsets(lines, root, errors):
              files(("variants", "zoac-linear-hopper-aaf", range(20)))),
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah",
              files(("table1", "zoac-linear-halfcheetah", range(5)), ("seeds5-9", "zoac-linear-halfcheetah", range(5, 10)),
-                   ("seeds10-14", "zoac-linear-halfcheetah", range(10, 15))))]
+                   ("seeds10-14", "zoac-linear-halfcheetah", range(10, 15)))),
+            ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
+             files(("table1", "zoac-linear-halfcheetah", range(5)), ("seeds5-9", "zoac-linear-halfcheetah", range(5, 10)),
+                   ("seeds10-14", "zoac-linear-halfcheetah", range(10, 15)),
+                   ("seeds15-19", "zoac-linear-halfcheetah", range(15, 20)))),
+            ("HalfCheetah-v5, `reward_scale` = 0.1 (twenty-seventh session)", 5100, "halfcheetah",
+             files(("variants", "zoac-linear-halfcheetah-rs01", range(20))))]
     def thousands(x):
         return f"{x:,}".replace(",", " ")
 
