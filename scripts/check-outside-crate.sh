@@ -21,7 +21,7 @@ case "$DIR/" in
   "$ROOT"/*) echo "check-outside-crate: $DIR is inside $ROOT; it must be outside" >&2; exit 2 ;;
 esac
 
-"$ROOT/scripts/setup-mujoco.sh" >/dev/null
+# The set-up itself (idempotent), then the crate's config, written afresh.
 rm -f "$DIR/.cargo/config.toml"
 "$ROOT/scripts/setup-mujoco.sh" --cargo-config "$DIR"
 

@@ -172,6 +172,9 @@ def check_seed_subsets(lines, root, errors):
     def files(*parts):
         return [os.path.join(root, sub, f"{stem}-seed{k}.csv") for sub, stem, ks in parts for k in ks]
 
+    # The default HalfCheetah config's rows, by five seeds.
+    halfcheetah = [(sub, "zoac-linear-halfcheetah", range(k, k + 5))
+                   for sub, k in (("table1", 0), ("seeds5-9", 5), ("seeds10-14", 10), ("seeds15-19", 15))]
     rows = [("Hopper-v5 (bar 3300)", 3300, "hopper",
              files(("table1", "zoac-linear-hopper", range(5)), ("variants", "zoac-linear-hopper-L20", range(5, 15)),
                    ("seeds15-19", "zoac-linear-hopper", range(15, 20)))),
@@ -179,13 +182,9 @@ def check_seed_subsets(lines, root, errors):
              files(("variants", "zoac-linear-hopper-n8N10H16", range(20)))),
             ("Hopper-v5, advantages after the fit (twenty-fifth session)", 3300, "hopper",
              files(("variants", "zoac-linear-hopper-aaf", range(20)))),
-            ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah",
-             files(("table1", "zoac-linear-halfcheetah", range(5)), ("seeds5-9", "zoac-linear-halfcheetah", range(5, 10)),
-                   ("seeds10-14", "zoac-linear-halfcheetah", range(10, 15)))),
+            ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", files(*halfcheetah[:3])),
             ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
-             files(("table1", "zoac-linear-halfcheetah", range(5)), ("seeds5-9", "zoac-linear-halfcheetah", range(5, 10)),
-                   ("seeds10-14", "zoac-linear-halfcheetah", range(10, 15)),
-                   ("seeds15-19", "zoac-linear-halfcheetah", range(15, 20)))),
+             files(*halfcheetah)),
             ("HalfCheetah-v5, `reward_scale` = 0.1 (twenty-seventh session)", 5100, "halfcheetah",
              files(("variants", "zoac-linear-halfcheetah-rs01", range(20))))]
     def thousands(x):

@@ -2,8 +2,9 @@
 # The whole test suite: every crate of the workspace (the test profile is optimized), the
 # custom-controller crate that uses zoac as a dependency, a crate outside the checkout set up for
 # the MuJoCo tasks as the README says (scripts/check-outside-crate.sh), the examples on small
-# budgets and the guide's build (mdBook, pinned and installed on first use by scripts/check-guide.sh), and
-# docs/results.md's tables against the committed data (scripts/check_results.py).
+# budgets and the guide's build (mdBook, pinned and installed on first use by
+# scripts/check-guide.sh), and docs/results.md's tables against the committed data
+# (scripts/check_results.py).
 # The zoac binary is tested with its `mpi` feature (mpirun with 2 and 3 ranks, faults, ranks in
 # two network namespaces, the last as root only); scripts/setup-mpi.sh (called by ./run test)
 # installs OpenMPI.
