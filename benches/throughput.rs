@@ -1,7 +1,10 @@
 //! End-to-end ZOAC training throughput against the physics-and-math limit.
 //!
 //! `cargo bench --bench throughput [-- FILTER]` (FILTER: a substring of a case name,
-//! `hopper-linear`, `hopper-neural`, `halfcheetah-linear`). For every case and for 1 and 2
+//! `hopper-linear`, `hopper-neural`, `halfcheetah-linear`; `hopper-linear` also matches
+//! `hopper-linear-l64`, the former minibatch count, and `hopper-linear-n8N10-aaf`, the Hopper
+//! variant with n = 8, N = 10 and the actor's advantages after the critic's fit, whose fit
+//! cannot overlap the next rollouts). For every case and for 1 and 2
 //! threads (a rayon pool of that size, everything run inside `install`), measured back to back
 //! in the same process:
 //!
@@ -22,7 +25,8 @@
 //!    `f_fwd = MlpCritic::flops_per_sample_forward` (the value pass over every visited state)
 //!    and `f_fit = MlpCritic::flops_per_sample_fit` (forward products + weight gradients
 //!    `δAᵀ` + propagated errors `Wᵀδ`, i.e. forward + backward ≈ 3× the forward products,
-//!    minus the unneeded input-layer `Wᵀδ`);
+//!    minus the unneeded input-layer `Wᵀδ`); `2 · f_fwd` for the case with the actor's
+//!    advantages after the fit, whose rows are valued a second time;
 //! 4. **end-to-end**: `zoac_core::Trainer` (`eval_every = 0`), 3 warm-up iterations, then 3
 //!    blocks of 20 iterations; env steps/s of the median block;
 //!    every measurement of 1–4 is repeated in 5 interleaved rounds and the best round taken;
@@ -49,10 +53,12 @@
 //! `ZOAC_THROUGHPUT_MINIBATCHES=4,32` adds Hopper linear cases with those critic minibatch
 //! counts (`-- hopper-linear` runs them beside the default's 20 and the former default's 64).
 //!
-//! Three extra modes (environment variables; nothing is written):
+//! Four extra modes (environment variables; nothing is written):
 //! * `ZOAC_THROUGHPUT_PAIRED=1`: only the paired measurement (6), a few minutes for all cases;
 //! * `ZOAC_THROUGHPUT_PROFILE=ITERS` (and `ZOAC_THROUGHPUT_THREADS`, default 1): only the
 //!   end-to-end training, for `perf record`;
+//! * `ZOAC_THROUGHPUT_FIT_LANES=1`: the critic's fit on one thread and on two at several
+//!   minibatch sizes (where the fit starts splitting its products over the pool);
 //! * `ZOAC_THROUGHPUT_SCHEDULE=1`: one iteration's work (rollouts, critic fit, values) under
 //!   four schedules on 1 and 2 threads, to see what balances the two threads.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -113,6 +119,9 @@ struct Case {
     minibatches: usize,
     /// New episodes at every iteration (as `configs/zoac-halfcheetah-linear.toml`).
     restart_episodes: bool,
+    /// The actor's advantages from the critic after its fit: the fit cannot overlap the next
+    /// rollouts, and every row is valued twice.
+    advantages_after_fit: bool,
 }
 
 impl Case {
@@ -127,6 +136,7 @@ impl Case {
             },
             use_critic,
             restart_episodes: self.restart_episodes,
+            advantages_after_fit: use_critic && self.advantages_after_fit,
             ..ZoacConfig::default()
         }
     }
@@ -1070,7 +1080,9 @@ where
 {
     let od = policy.obs_dim();
     let critic = MlpCritic::<f32>::new(od, &case.zoac(true).critic, &mut ZRng::seed_from_u64(0))?;
-    let flops = critic.flops_per_sample_forward() + 3.0 * critic.flops_per_sample_fit();
+    // With the advantages after the fit every row is valued twice.
+    let passes = if case.advantages_after_fit { 2.0 } else { 1.0 };
+    let flops = passes * critic.flops_per_sample_forward() + 3.0 * critic.flops_per_sample_fit();
     let shapes = critic_shapes(od, 256, case.batch());
     // On a 1-thread pool: the critic is data-parallel over whatever pool it runs in.
     let critic_s = rayon::ThreadPoolBuilder::new()
@@ -1354,7 +1366,7 @@ fn notes(cases: &[Case], rows: &[Row]) -> String {
         let _ = writeln!(
             s,
             "- `{}`: n = {}, N = {}, H = {}, L = {} → at most {} rows per iteration ({:.0} on \
-             average: segments are cut by episode ends), minibatch {}{}.",
+             average: segments are cut by episode ends), minibatch {}{}{}.",
             c.name,
             c.workers,
             c.rollout_len,
@@ -1365,6 +1377,11 @@ fn notes(cases: &[Case], rows: &[Row]) -> String {
             c.batch(),
             if c.restart_episodes {
                 ", new episodes at every iteration"
+            } else {
+                ""
+            },
+            if c.advantages_after_fit {
+                ", the actor's advantages after the critic's fit (no overlap; two value passes)"
             } else {
                 ""
             }
@@ -1567,6 +1584,55 @@ where
     Ok(())
 }
 
+/// `ZOAC_THROUGHPUT_FIT_LANES=1`: one fit of Hopper's critic on 1280 rows (M = 3 epochs) at
+/// several minibatch sizes, on one thread (`fit_on_this_thread`) and as `fit` chooses on a
+/// pool of two (split over both threads from `MIN_PARALLEL_BATCH` rows up, in
+/// `zoac-core/src/mlp_critic.rs`): wall ms, median of 15 after one untimed, the two taken
+/// in turns.
+fn fit_lanes_experiment() -> BoxResult<()> {
+    let (od, rows) = (11usize, 1280usize);
+    let mut r = ZRng::seed_from_u64(2);
+    let obs: Vec<f64> = (0..rows * od).map(|_| r.random_range(-2.0..2.0)).collect();
+    let targets: Vec<f64> = (0..rows).map(|_| r.random_range(-5.0..50.0)).collect();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build()?;
+    println!("| minibatch rows | 1 thread, ms | `fit` on 2 threads, ms | speed-up |");
+    println!("|---:|---:|---:|---:|");
+    for batch in [16usize, 20, 24, 32, 40, 48, 56, 64, 96, 128] {
+        let cfg = MlpCriticConfig {
+            minibatch_size: Some(batch),
+            ..MlpCriticConfig::default()
+        };
+        let critic = MlpCritic::<f32>::new(od, &cfg, &mut ZRng::seed_from_u64(1))?;
+        // The two taken in turns, so a host whose speed drifts slows both alike.
+        let (mut c1, mut c2) = (critic.clone(), critic.clone());
+        let (mut t1, mut t2) = (Vec::new(), Vec::new());
+        for i in 0..16 {
+            for two in [false, true] {
+                let (c, ts) = if two {
+                    (&mut c2, &mut t2)
+                } else {
+                    (&mut c1, &mut t1)
+                };
+                let mut rng = ZRng::seed_from_u64(3);
+                let t = Instant::now();
+                pool.install(|| {
+                    if two {
+                        c.fit(&obs, &targets, &mut rng)
+                    } else {
+                        c.fit_on_this_thread(&obs, &targets, &mut rng)
+                    }
+                })?;
+                if i > 0 {
+                    ts.push(t.elapsed().as_secs_f64() * 1e3);
+                }
+            }
+        }
+        let (one, two) = (median(t1), median(t2));
+        println!("| {batch} | {one:.2} | {two:.2} | {:.2}× |", one / two);
+    }
+    Ok(())
+}
+
 /// `ZOAC_THROUGHPUT_PROFILE=ITERS`: only the end-to-end training of the chosen cases, for
 /// `ITERS` iterations on `ZOAC_THROUGHPUT_THREADS` (default 1) threads — a steady workload to
 /// run under `perf record`.
@@ -1671,6 +1737,19 @@ fn main() -> BoxResult<()> {
             segments: 16,
             minibatches: 20,
             restart_episodes: false,
+            advantages_after_fit: false,
+        },
+        // Hopper linear with n = 8, N = 10 and the advantages after the fit
+        // (docs/results/variants/zoac-hopper-linear-n8N10H16-aaf.toml).
+        Case {
+            name: "hopper-linear-n8N10-aaf",
+            policy: PolicyKind::Linear,
+            workers: 8,
+            rollout_len: 10,
+            segments: 16,
+            minibatches: 20,
+            restart_episodes: false,
+            advantages_after_fit: true,
         },
         // The default of the third to the tenth session (64 critic minibatches), for comparison.
         Case {
@@ -1681,6 +1760,7 @@ fn main() -> BoxResult<()> {
             segments: 16,
             minibatches: 64,
             restart_episodes: false,
+            advantages_after_fit: false,
         },
         Case {
             name: "hopper-neural",
@@ -1690,6 +1770,7 @@ fn main() -> BoxResult<()> {
             segments: 32,
             minibatches: 12,
             restart_episodes: false,
+            advantages_after_fit: false,
         },
         Case {
             name: "halfcheetah-linear",
@@ -1699,6 +1780,7 @@ fn main() -> BoxResult<()> {
             segments: 16,
             minibatches: 12,
             restart_episodes: true,
+            advantages_after_fit: false,
         },
     ];
     // `ZOAC_THROUGHPUT_MINIBATCHES=4,32`: Hopper linear with these critic minibatch counts
@@ -1728,6 +1810,9 @@ fn main() -> BoxResult<()> {
             }
         }
         return Ok(());
+    }
+    if std::env::var_os("ZOAC_THROUGHPUT_FIT_LANES").is_some() {
+        return fit_lanes_experiment();
     }
     if let Some(iters) = std::env::var("ZOAC_THROUGHPUT_PROFILE")
         .ok()
@@ -1830,7 +1915,8 @@ fn main() -> BoxResult<()> {
              `MlpCritic::flops_per_sample_forward` (the value pass over every visited state: \
              2·Σ fan_in·fan_out + biases), f_fit = `MlpCritic::flops_per_sample_fit` (forward \
              products + `δAᵀ` + `Wᵀδ` ≈ forward + 2 × forward, minus the unneeded input-layer \
-             `Wᵀδ`), M = 3.\n\
+             `Wᵀδ`), M = 3; with the advantages after the fit (the `-aaf` case) 2 · f_fwd, \
+             the rows being valued again after the fit.\n\
              - limit = 1 / (1/raw + F/G); end-to-end: `Trainer::iterate` (`eval_every = 0`), \
              median of {BLOCKS} blocks of {BLOCK_ITERS} iterations after {WARMUP_ITERS} warm-up \
              iterations; steps/s = env steps the iterations report / wall time.\n\

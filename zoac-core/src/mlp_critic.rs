@@ -767,9 +767,14 @@ fn pool_lanes() -> usize {
 }
 
 /// Minibatches narrower than this are fitted on one thread: their products are so small that
-/// splitting them costs more than it saves (measured: 64 minibatches of 20 on Hopper took 34 ms
-/// on 1 thread and 39 ms split over 2).
-const MIN_PARALLEL_BATCH: usize = 64;
+/// splitting them gains little or loses (measured in the ninth session: 64 minibatches of 20
+/// on Hopper took 34 ms on 1 thread and 39 ms split over 2). Until the twenty-eighth session
+/// the bar was 64 rows, so Hopper's 20 minibatches of about 56 rows ran on one thread wherever
+/// the fit does not overlap the rollouts (`advantages_after_fit`, checkpoints); split over two
+/// threads they were 1.06–1.33× as fast, and 64 rows 1.12–1.53× (`ZOAC_THROUGHPUT_FIT_LANES=1`,
+/// docs/performance.md). Between 32 and 48 rows the gain came and went with the host. Only the
+/// speed depends on it (the results are the same on any pool).
+const MIN_PARALLEL_BATCH: usize = 48;
 
 /// The threads a fit with minibatches of `batch` rows uses.
 fn fit_lanes(batch: usize) -> usize {
@@ -2393,8 +2398,8 @@ mod tests {
 
     /// Fits and values on pools of 1, 2 and 3 threads: the data-parallel passes split only
     /// output rows and columns, so weights, optimizer state, losses and values are
-    /// bit-identical. Shapes: the paper's Hopper (minibatch 320, and 20 as in the Hopper config)
-    /// and HalfCheetah (107) critics,
+    /// bit-identical. Shapes: the paper's Hopper (minibatch 320; 20, the former config's; 56,
+    /// the config's) and HalfCheetah (107) critics,
     /// uneven splits, thin first layers and an f64 critic.
     fn same_on_every_thread_count<T: CriticScalar>(
         d: usize,
@@ -2452,6 +2457,9 @@ mod tests {
     fn results_do_not_depend_on_the_thread_count() {
         same_on_every_thread_count::<f32>(11, vec![256, 256], 1280, 4);
         same_on_every_thread_count::<f32>(11, vec![256, 256], 1275, 64);
+        // Hopper's 20 minibatches of an iteration's 1104 rows (on average): 56 rows, split
+        // over the pool since the twenty-eighth session.
+        same_on_every_thread_count::<f32>(11, vec![256, 256], 1104, 20);
         same_on_every_thread_count::<f32>(17, vec![256, 256], 1279, 12);
         same_on_every_thread_count::<f32>(3, vec![40, 9], 333, 5);
         same_on_every_thread_count::<f32>(105, vec![64, 70, 33], 700, 3);

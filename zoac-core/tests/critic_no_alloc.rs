@@ -66,7 +66,7 @@ fn data(rows: usize, d: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// Runs fits and values after a warm-up and returns the allocations they made.
 /// `mm_per_step`: products that go through matrixmultiply (all dims > 5) per minibatch step of
-/// 234 rows and of 34 rows (fitted on one thread, being narrower than 64); `mm_per_chunk`: per
+/// 234 rows and of 34 rows (fitted on one thread, being narrower than 48); `mm_per_chunk`: per
 /// `values` chunk (of at most 512 rows); `mm_per_row`: per `values` of one row, which is padded
 /// to 6 rows (`SMALL_DIM + 1`), so its products are as wide as a batch's and never split. On
 /// several threads a product split into parts is one product per part.
