@@ -34,7 +34,8 @@ fn settings(id: &str, network: bool) -> Result<TrainConfig, Box<dyn std::error::
 }
 
 /// `config` evaluated about ten times within `steps` (and at least once: the network settings
-/// take 2560 steps per iteration on Hopper, the linear ones 1280).
+/// take at most 2560 steps per iteration on Hopper, the linear ones 1280; fewer when episodes
+/// end within a segment, so this errs towards more evaluations).
 fn about_ten_evaluations(config: TrainConfig, steps: u64) -> TrainConfig {
     let per_iteration = match &config.algorithm {
         Algorithm::Zoac(z) => z.workers * z.rollout_len * z.segments,

@@ -271,19 +271,18 @@ impl Overrides {
         Ok(())
     }
 
-    /// The first override set, by flag name (for `--resume`, which refuses them).
-    pub fn first_set(&self) -> Option<&'static str> {
+    /// The first override set, as its flag name and value (for `--resume`, which refuses them).
+    pub fn first_set(&self) -> Option<(&'static str, String)> {
         [
-            ("--env", self.env.is_some()),
-            ("--policy", self.policy.is_some()),
-            ("--algo", self.algo.is_some()),
-            ("--seed", self.seed.is_some()),
-            ("--eval-every", self.eval_every.is_some()),
-            ("--eval-episodes", self.eval_episodes.is_some()),
+            ("--env", self.env.clone()),
+            ("--policy", self.policy.clone()),
+            ("--algo", self.algo.map(|a| a.name().to_string())),
+            ("--seed", self.seed.map(|v| v.to_string())),
+            ("--eval-every", self.eval_every.map(|v| v.to_string())),
+            ("--eval-episodes", self.eval_episodes.map(|v| v.to_string())),
         ]
         .into_iter()
-        .find(|(_, set)| *set)
-        .map(|(name, _)| name)
+        .find_map(|(name, value)| value.map(|v| (name, v)))
     }
 }
 

@@ -44,38 +44,34 @@ impl PolicyFlags {
     /// A flag that does not apply, or a bad value.
     pub fn apply(&self, spec: &mut PolicySpec) -> Result<()> {
         let kind = spec.kind();
-        let na = |flag: &str| {
-            CliError::invalid(
-                flag,
-                "(given)",
-                format!("does not apply to policy `{kind}`"),
-            )
+        let na = |flag: &str, value: &dyn std::fmt::Display| {
+            CliError::invalid(flag, value, format!("does not apply to policy `{kind}`"))
         };
         if let Some(h) = &self.hidden {
             let hidden = parse_hidden(h)?;
             match spec {
                 PolicySpec::Mlp(c) => c.hidden = hidden,
                 PolicySpec::QuantizedMlp(c) => c.hidden = hidden,
-                _ => return Err(na("--hidden")),
+                _ => return Err(na("--hidden", h)),
             }
         }
         if let Some(ln) = self.layer_norm {
             match spec {
                 PolicySpec::Mlp(c) => c.layer_norm = ln,
                 PolicySpec::QuantizedMlp(c) => c.layer_norm = ln,
-                _ => return Err(na("--layer-norm")),
+                _ => return Err(na("--layer-norm", &ln)),
             }
         }
         if let Some(b) = self.bits {
             match spec {
                 PolicySpec::QuantizedMlp(c) => c.bits = b,
-                _ => return Err(na("--bits")),
+                _ => return Err(na("--bits", &b)),
             }
         }
         if self.bias {
             match spec {
                 PolicySpec::Linear(c) => c.bias = true,
-                _ => return Err(na("--bias")),
+                _ => return Err(na("--bias", &true)),
             }
         }
         Ok(())

@@ -73,8 +73,8 @@ impl Setup {
     }
 }
 
-/// Builds `spec` for `env`'s sizes, refusing a spec that does not fit the task with a message
-/// naming both.
+/// Builds `spec` for `env`'s sizes, refusing a spec that does not fit the task, or a setting
+/// that is wrong on any task, with a message naming both.
 ///
 /// # Errors
 /// [`CliError::Invalid`] naming the policy and the task.
@@ -86,12 +86,21 @@ pub fn build_policy(spec: &PolicySpec, env: &dyn Env, seed: u64) -> Result<Box<d
                 "policy",
                 spec.kind(),
                 format!(
-                    "does not fit the task ({} observations, {} actions): {e}",
-                    env.obs_dim(),
-                    env.act_dim()
+                    "cannot be built for the task ({}, {}): {e}",
+                    count(env.obs_dim(), "observation"),
+                    count(env.act_dim(), "action")
                 ),
             )
         })
+}
+
+/// `n thing` or `n things`.
+fn count(n: usize, thing: &str) -> String {
+    if n == 1 {
+        format!("1 {thing}")
+    } else {
+        format!("{n} {thing}s")
+    }
 }
 
 /// Checks that a saved policy fits a task's sizes.

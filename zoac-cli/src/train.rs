@@ -49,10 +49,10 @@ fn shared_config(cluster: &Cluster, read: impl FnOnce() -> Result<RunConfig>) ->
 /// Any invalid setting (before anything is written), task or training failures.
 pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> Result<()> {
     if let Some(dir) = &req.resume {
-        if let Some(flag) = req.overrides.first_set() {
+        if let Some((flag, value)) = req.overrides.first_set() {
             return Err(CliError::invalid(
                 flag,
-                "(given)",
+                value,
                 "cannot be changed on --resume (only --steps, --checkpoint-every, --threads and --quiet can)",
             ));
         }
@@ -86,11 +86,10 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
             }
             return Ok(());
         }
-        // The new budget is the run's from now on: a later `--resume DIR` keeps it.
-        if changed && cluster.is_root() {
-            rundir::write_config(dir, &cfg)?;
-        }
-        return run_one(&cfg, setup, dir, true, req.quiet, stop, cluster);
+        let start = Start::Resume {
+            config_changed: changed,
+        };
+        return run_one(&cfg, setup, dir, start, req.quiet, stop, cluster);
     }
     let mut base = shared_config(cluster, || match &req.config {
         Some(p) => RunConfig::load(p),
@@ -169,7 +168,7 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
         if cluster.is_root() {
             prepare_new_dir(&dir)?;
         }
-        run_one(&cfg, setup, &dir, false, req.quiet, stop, cluster)?;
+        run_one(&cfg, setup, &dir, Start::New, req.quiet, stop, cluster)?;
     }
     Ok(())
 }
@@ -229,11 +228,21 @@ fn injected_fault() -> Option<(usize, u64, bool)> {
 }
 
 #[allow(clippy::too_many_arguments)]
+/// How [`run_one`] starts.
+#[derive(Clone, Copy, Debug)]
+enum Start {
+    /// A new run in a new directory.
+    New,
+    /// From the directory's checkpoint; `config_changed`: `--steps` or `--checkpoint-every`
+    /// changed the run's config, which is written once the checkpoint has been checked.
+    Resume { config_changed: bool },
+}
+
 fn run_one(
     cfg: &RunConfig,
     setup: Setup,
     dir: &Path,
-    resume: bool,
+    start: Start,
     quiet: bool,
     stop: &Arc<AtomicBool>,
     cluster: &Cluster,
@@ -247,7 +256,7 @@ fn run_one(
         action_space,
         ..
     } = setup;
-    let mut trainer: Trainer<_, _, MlpCritic> = if resume {
+    let mut trainer: Trainer<_, _, MlpCritic> = if let Start::Resume { config_changed } = start {
         let bytes = cluster.share("checkpoint", || {
             if !ckpt_path.is_file() {
                 return Err(CliError::run_dir(
@@ -276,7 +285,24 @@ fn run_one(
             .into());
         }
         let t = Trainer::resume(ckpt, task, policy.clone())?;
+        // A budget below the steps done would leave the run's files past their own budget.
+        if config_changed && cfg.steps < t.env_steps() {
+            return Err(CliError::invalid(
+                "--steps",
+                cfg.steps,
+                format!(
+                    "is below the {} env steps the run in {} has done (on --resume the budget can \
+                     only stay or grow)",
+                    t.env_steps(),
+                    dir.display()
+                ),
+            ));
+        }
         if root {
+            // The new budget is the run's from now on: a later `--resume DIR` keeps it.
+            if config_changed {
+                rundir::write_config(dir, cfg)?;
+            }
             rundir::truncate_metrics(&metrics_path, t.iteration())?;
         }
         t

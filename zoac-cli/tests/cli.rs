@@ -631,19 +631,43 @@ fn resume_keeps_a_new_budget_and_refuses_a_changed_run() {
     // So a plain --resume later has nothing left to do and keeps 5120.
     run_ok(zoac().args(["train", "--quiet", "--resume"]).arg(&run));
     assert_eq!(json(&run.join("summary.json"))["env_steps"], 5120);
+    // `zoac train --quiet ARGS --resume run`, which must fail: its stderr.
+    let refused = |args: &[&str]| {
+        let out = zoac()
+            .args(["train", "--quiet"])
+            .args(args)
+            .arg("--resume")
+            .arg(&run)
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{args:?} succeeded");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    // A budget below the steps done is refused, and the run's files stay as they were.
+    let summary = std::fs::read_to_string(run.join("summary.json")).unwrap();
+    let err = refused(&["--steps", "2560"]);
+    assert!(
+        err.contains("--steps") && err.contains("2560") && err.contains("5120 env steps"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(run.join("config.toml")).unwrap(),
+        toml
+    );
+    assert_eq!(
+        std::fs::read_to_string(run.join("summary.json")).unwrap(),
+        summary
+    );
+    // A setting that cannot change on --resume is named with its value.
+    let err = refused(&["--seed", "7"]);
+    assert!(err.contains("`--seed` = 7"), "{err}");
     // Editing the controller (same parameter count) of a run is refused, naming the key.
     let edited = toml
         .replace("kind = \"linear\"", "kind = \"toeplitz\"")
         .replace("bias = false\n", "");
     assert_ne!(edited, toml);
     std::fs::write(run.join("config.toml"), edited).unwrap();
-    let out = zoac()
-        .args(["train", "--quiet", "--steps", "7680", "--resume"])
-        .arg(&run)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
+    let err = refused(&["--steps", "7680"]);
     assert!(
         err.contains("policy.kind") && err.contains("toeplitz"),
         "{err}"
@@ -654,12 +678,7 @@ fn resume_keeps_a_new_budget_and_refuses_a_changed_run() {
     let changed = toml.replace("eval_episodes = 3", "eval_episodes = 4");
     assert_ne!(changed, toml);
     std::fs::write(run.join("config.toml"), changed).unwrap();
-    let out = zoac()
-        .args(["train", "--quiet", "--resume"])
-        .arg(&run)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = refused(&[]);
     assert!(err.contains("train.eval_episodes"), "{err}");
     // An absurd episode count is refused, not a capacity-overflow panic.
     let out = zoac()
@@ -942,7 +961,18 @@ fn bad_input_gives_one_clear_line() {
         "unfit.toml",
         "env = \"Pendulum-v1\"\n[policy]\nkind = \"decision-table\"\ninputs = [{ obs = 7, thresholds = [0.0] }]\n",
     );
-    bad(&d, &["train", "--config", &unfit], "does not fit the task");
+    bad(
+        &d,
+        &["train", "--config", &unfit],
+        "cannot be built for the task (3 observations, 1 action): invalid policy setting \
+         `inputs.obs` = 7: observation index out of range",
+    );
+    // A setting wrong on any task names itself, beside the task.
+    bad(
+        &d,
+        &["train", "--env=Pendulum-v1", "--policy=mlp:0", "--dry-run"],
+        "invalid policy setting `hidden` = 0",
+    );
     bad(
         &d,
         &[
@@ -967,7 +997,7 @@ fn bad_input_gives_one_clear_line() {
             "--hidden",
             "8",
         ],
-        "does not apply",
+        "`--hidden` = 8: does not apply to policy `linear`",
     );
     bad(&d, &["eval", "no-such-run"], "no config.toml");
     // A corrupt checkpoint.

@@ -525,6 +525,27 @@ impl TrainConfig {
                 "must be at least the number of policy parameters (and the policy must have some)",
             ));
         }
+        // Each perturbation is the slice of `num_params` numbers at a random offset: a table
+        // with fewer offsets than one iteration's perturbations repeats some of them every
+        // iteration (one offset, when it is as long as θ).
+        let offsets = self.noise_table_size - num_params + 1;
+        let drawn = match &self.algorithm {
+            Algorithm::Zoac(z) => z.workers.saturating_mul(z.segments),
+            Algorithm::Es(e) => e.directions,
+            Algorithm::Ars(a) => a.directions,
+        };
+        if offsets < drawn {
+            return Err(Error::invalid(
+                "noise_table_size",
+                format!(
+                    "{} ({offsets} distinct perturbations of {num_params} parameters, {drawn} \
+                     drawn per iteration)",
+                    self.noise_table_size
+                ),
+                "must leave at least as many distinct perturbations as one iteration draws: \
+                 at least the parameter count − 1 + the perturbations per iteration",
+            ));
+        }
         if time_limit == Some(0) {
             return Err(Error::invalid(
                 "max_episode_steps",

@@ -409,6 +409,27 @@ fn errors_are_reported_not_carried() {
     c.noise_table_size = 3;
     let e = Trainer::new(c, factory(), lin()).err().unwrap().to_string();
     assert!(e.contains("noise_table_size"), "{e}");
+    // A table as long as θ has one perturbation to give: refused, with the count needed.
+    let d = zoac_core::Parameterized::num_params(&lin());
+    let mut c = zoac_config(1);
+    let drawn = match &c.algorithm {
+        Algorithm::Zoac(z) => z.workers * z.segments,
+        _ => unreachable!(),
+    };
+    c.noise_table_size = d;
+    let e = Trainer::new(c.clone(), factory(), lin())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains(&format!(
+            "`noise_table_size` = {d} (1 distinct perturbations"
+        )),
+        "{e}"
+    );
+    // The smallest table that gives every perturbation of an iteration its own slice trains.
+    c.noise_table_size = d - 1 + drawn;
+    assert!(Trainer::new(c, factory(), lin()).is_ok());
 }
 
 #[test]
