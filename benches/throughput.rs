@@ -2,9 +2,9 @@
 //!
 //! `cargo bench --bench throughput [-- FILTER]` (FILTER: a substring of a case name,
 //! `hopper-linear`, `hopper-neural`, `halfcheetah-linear`; `hopper-linear` also matches
-//! `hopper-linear-l64`, the former minibatch count, and `hopper-linear-n8N10-aaf`, the Hopper
-//! variant with n = 8, N = 10 and the actor's advantages after the critic's fit, whose fit
-//! cannot overlap the next rollouts). For every case and for 1 and 2
+//! `hopper-linear-l64`, the former minibatch count, `hopper-linear-n8N10`, the Hopper variant
+//! with n = 8, N = 10, and `hopper-linear-n8N10-aaf`, the same with the actor's advantages
+//! after the critic's fit, whose fit cannot overlap the next rollouts). For every case and for 1 and 2
 //! threads (a rayon pool of that size, everything run inside `install`), measured back to back
 //! in the same process:
 //!
@@ -1734,6 +1734,17 @@ fn main() -> BoxResult<()> {
             policy: PolicyKind::Linear,
             workers: 4,
             rollout_len: 20,
+            segments: 16,
+            minibatches: 20,
+            restart_episodes: false,
+            advantages_after_fit: false,
+        },
+        // Hopper linear with n = 8, N = 10 (docs/results/variants/zoac-hopper-linear-n8N10H16.toml).
+        Case {
+            name: "hopper-linear-n8N10",
+            policy: PolicyKind::Linear,
+            workers: 8,
+            rollout_len: 10,
             segments: 16,
             minibatches: 20,
             restart_episodes: false,
