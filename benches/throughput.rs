@@ -1726,41 +1726,34 @@ where
 
 fn main() -> BoxResult<()> {
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
+    // The zoac command's default (configs/zoac-hopper-linear.toml): 20 critic minibatches
+    // since the eleventh session.
+    let hopper = Case {
+        name: "hopper-linear",
+        policy: PolicyKind::Linear,
+        workers: 4,
+        rollout_len: 20,
+        segments: 16,
+        minibatches: 20,
+        restart_episodes: false,
+        advantages_after_fit: false,
+    };
+    // Hopper linear with n = 8, N = 10 (docs/results/variants/zoac-hopper-linear-n8N10H16.toml).
+    let n8n10 = Case {
+        name: "hopper-linear-n8N10",
+        workers: 8,
+        rollout_len: 10,
+        ..hopper.clone()
+    };
     let cases = [
-        // The zoac command's default (configs/zoac-hopper-linear.toml): 20 critic minibatches
-        // since the eleventh session.
-        Case {
-            name: "hopper-linear",
-            policy: PolicyKind::Linear,
-            workers: 4,
-            rollout_len: 20,
-            segments: 16,
-            minibatches: 20,
-            restart_episodes: false,
-            advantages_after_fit: false,
-        },
-        // Hopper linear with n = 8, N = 10 (docs/results/variants/zoac-hopper-linear-n8N10H16.toml).
-        Case {
-            name: "hopper-linear-n8N10",
-            policy: PolicyKind::Linear,
-            workers: 8,
-            rollout_len: 10,
-            segments: 16,
-            minibatches: 20,
-            restart_episodes: false,
-            advantages_after_fit: false,
-        },
-        // Hopper linear with n = 8, N = 10 and the advantages after the fit
+        hopper.clone(),
+        n8n10.clone(),
+        // The same with the advantages after the fit
         // (docs/results/variants/zoac-hopper-linear-n8N10H16-aaf.toml).
         Case {
             name: "hopper-linear-n8N10-aaf",
-            policy: PolicyKind::Linear,
-            workers: 8,
-            rollout_len: 10,
-            segments: 16,
-            minibatches: 20,
-            restart_episodes: false,
             advantages_after_fit: true,
+            ..n8n10
         },
         // The default of the third to the tenth session (64 critic minibatches), for comparison.
         Case {
