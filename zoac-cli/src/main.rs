@@ -79,7 +79,7 @@ enum Command {
         best: bool,
     },
     /// Learning curves (evaluation return, or another metric, vs env steps; mean and 95 %
-    /// interval per label).
+    /// interval over the seeds of each config).
     Plot {
         /// Run directories, or CSV files of evaluation rows (`env_steps` and the metric's
         /// column, as committed under docs/results/; labelled by file name without `-seed<k>`).
@@ -100,7 +100,9 @@ enum Command {
         #[arg(long, default_value = "ci95")]
         band: String,
         /// Label runs by directory name without `-seed<k>` instead of env, policy and
-        /// algorithm (for variants of one config, e.g. runs/fig4/N10-seed0).
+        /// algorithm (for variants of one config, e.g. runs/fig4/N10-seed0). Either way runs
+        /// are one curve only when their config.toml agree but for the seed, steps,
+        /// checkpoint_every, eval_every and eval_episodes.
         #[arg(long)]
         label_by_dir: bool,
         /// Only rows with at most this many env steps.

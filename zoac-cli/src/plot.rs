@@ -2,6 +2,7 @@
 //! `zoac plot-policy` (the action map of a policy over a 2-D observation space, with
 //! trajectories drawn on it: the paper's Fig. 3 for MountainCarContinuous).
 
+use crate::config::RunConfig;
 use crate::error::{CliError, Result};
 use crate::evaluate::Loaded;
 use crate::rundir::{self, Metrics};
@@ -82,6 +83,23 @@ fn format_of(out: &Path) -> Result<Format> {
             "must end in .png or .svg",
         )),
     }
+}
+
+/// Refuses an output file whose folder does not exist (the backends would fail only when
+/// writing, after the drawing, with an i/o error that names neither the file nor the folder).
+fn check_out_folder(out: &Path) -> Result<()> {
+    let Some(folder) = out.parent().filter(|p| !p.as_os_str().is_empty()) else {
+        return Ok(());
+    };
+    if folder.is_dir() {
+        return Ok(());
+    }
+    let reason = if folder.exists() {
+        format!("{} is not a folder", folder.display())
+    } else {
+        format!("its folder {} does not exist", folder.display())
+    };
+    Err(CliError::invalid("--out", out.display(), reason))
 }
 
 /// Two-sided 95 % Student-t quantiles for 1..=30 degrees of freedom.
@@ -438,39 +456,296 @@ pub struct PlotOptions {
     /// The shaded band.
     pub spread: Spread,
     /// Label runs by their directory name without a trailing `-seed<k>` (e.g. `N10-seed0` →
-    /// `N10`) instead of `<env> <policy> <algo>`, for variants of one config.
+    /// `N10`) instead of `<env> <policy> <algo>`, for variants of one config (runs of one
+    /// label are still one curve only when their configs agree).
     pub label_by_dir: bool,
     /// Only rows with at most this many env steps.
     pub max_steps: Option<f64>,
 }
 
-/// A run's label from its directory name: the name without a trailing `-seed<digits>`.
-fn dir_label(dir: &Path) -> String {
-    let name = if is_csv(dir) {
+/// A run's directory name (a CSV file's name without `.csv`).
+fn run_name(dir: &Path) -> String {
+    if is_csv(dir) {
         dir.file_stem()
     } else {
         dir.file_name()
     }
     .map(|n| n.to_string_lossy().into_owned())
-    .unwrap_or_else(|| dir.display().to_string());
-    match name.rsplit_once("-seed") {
-        Some((head, k)) if !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()) => {
-            head.to_string()
-        }
-        _ => name,
+    .unwrap_or_else(|| dir.display().to_string())
+}
+
+/// A name's head and seed when it ends in `-seed<digits>`.
+fn split_seed(name: &str) -> Option<(&str, u64)> {
+    let (head, k) = name.rsplit_once("-seed")?;
+    if k.is_empty() || !k.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
     }
+    Some((head, k.parse().ok()?))
+}
+
+/// A run's label from its directory name: the name without a trailing `-seed<digits>`.
+fn dir_label(dir: &Path) -> String {
+    let name = run_name(dir);
+    match split_seed(&name) {
+        Some((head, _)) => head.to_string(),
+        None => name,
+    }
+}
+
+/// The settings of a run's resolved config that do not make it another experiment: the seed
+/// (what varies between the trials of one curve), the budget (curves are drawn over the steps
+/// all runs of a curve reached), when checkpoints are written, and the evaluation's spacing and
+/// episodes (the evaluation does not feed back into training: they change where and how
+/// precisely a curve is measured, not what is measured).
+pub const NOT_THE_EXPERIMENT: [&str; 5] = [
+    "train.seed",
+    "steps",
+    "checkpoint_every",
+    "train.eval_every",
+    "train.eval_episodes",
+];
+
+/// A run's experiment: its resolved config as JSON without [`NOT_THE_EXPERIMENT`]. Runs are
+/// drawn as one curve only when their experiments are equal.
+fn experiment(dir: &Path, cfg: &RunConfig) -> Result<serde_json::Value> {
+    let mut v = serde_json::to_value(cfg)
+        .map_err(|e| CliError::run_dir(dir, format!("cannot compare its config: {e}")))?;
+    for key in NOT_THE_EXPERIMENT {
+        let (parent, leaf) = key.rsplit_once('.').unwrap_or(("", key));
+        let table = parent
+            .split('.')
+            .filter(|k| !k.is_empty())
+            .try_fold(&mut v, |t, k| t.get_mut(k));
+        if let Some(t) = table.and_then(serde_json::Value::as_object_mut) {
+            t.remove(leaf);
+        }
+    }
+    Ok(v)
+}
+
+/// The leaves of a JSON value by dotted key path (arrays and empty tables are leaves).
+fn leaves(
+    v: &serde_json::Value,
+    path: &str,
+    out: &mut std::collections::BTreeMap<String, serde_json::Value>,
+) {
+    match v.as_object() {
+        Some(o) if !o.is_empty() => {
+            for (k, x) in o {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                leaves(x, &p, out);
+            }
+        }
+        _ => {
+            out.insert(path.to_string(), v.clone());
+        }
+    }
+}
+
+/// For experiments that share a label, what sets each apart: `key=value` for every setting
+/// that is not the same in all of them, a key named by the shortest end of its path that no
+/// other such setting shares (`hidden` for `policy.hidden`, unless the critic's differs too).
+fn settings_apart(experiments: &[&serde_json::Value]) -> Vec<String> {
+    let flat: Vec<_> = experiments
+        .iter()
+        .map(|e| {
+            let mut m = std::collections::BTreeMap::new();
+            leaves(e, "", &mut m);
+            m
+        })
+        .collect();
+    let mut paths: Vec<&String> = flat.iter().flat_map(|m| m.keys()).collect();
+    paths.sort();
+    paths.dedup();
+    paths.retain(|p| {
+        flat.iter()
+            .any(|m| m.get(*p) != flat.first().and_then(|f| f.get(*p)))
+    });
+    let names: Vec<String> = paths
+        .iter()
+        .map(|p| {
+            let parts: Vec<&str> = p.split('.').collect();
+            (1..=parts.len())
+                .map(|k| parts[parts.len() - k..].join("."))
+                .find(|end| {
+                    paths
+                        .iter()
+                        .filter(|q| q.as_str() == end || q.ends_with(&format!(".{end}")))
+                        .count()
+                        == 1
+                })
+                .unwrap_or_else(|| p.to_string())
+        })
+        .collect();
+    flat.iter()
+        .map(|m| {
+            names
+                .iter()
+                .zip(&paths)
+                .map(|(name, p)| {
+                    let value = match m.get(*p) {
+                        None => "(absent)".to_string(),
+                        Some(serde_json::Value::String(s)) => s.clone(),
+                        Some(v) => v.to_string(),
+                    };
+                    format!("{name}={value}")
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .collect()
+}
+
+/// The runs drawn as one curve.
+struct Group {
+    /// The legend label.
+    label: String,
+    /// The runs' experiment ([`experiment`]); `None` for CSV rows (and, with
+    /// `--label-by-dir`, run directories without a config), grouped by label alone.
+    experiment: Option<serde_json::Value>,
+    /// Each run's seed (from its config, or a CSV's `-seed<k>` name) and path.
+    runs: Vec<(Option<u64>, std::path::PathBuf)>,
+    /// Each run's curve.
+    curves: Vec<Curve>,
+}
+
+/// Makes the labels of groups that share one distinct: each gets what sets its experiment
+/// apart from the others' (a group without a config gets `no config`). Labels that still
+/// coincide (a run directory named like another's label) are numbered.
+fn distinct_labels(groups: &mut [Group]) {
+    let labels: Vec<String> = groups.iter().map(|g| g.label.clone()).collect();
+    for (i, label) in labels.iter().enumerate() {
+        let same: Vec<usize> = (0..labels.len()).filter(|&j| &labels[j] == label).collect();
+        if same.len() < 2 || same.first() != Some(&i) {
+            continue;
+        }
+        let with: Vec<usize> = same
+            .iter()
+            .copied()
+            .filter(|&j| groups[j].experiment.is_some())
+            .collect();
+        let apart = settings_apart(
+            &with
+                .iter()
+                .filter_map(|&j| groups[j].experiment.as_ref())
+                .collect::<Vec<_>>(),
+        );
+        for &j in &same {
+            let extra = match with.iter().position(|&k| k == j) {
+                Some(at) => apart.get(at).cloned().unwrap_or_default(),
+                None => "no config".to_string(),
+            };
+            if !extra.is_empty() {
+                groups[j].label = format!("{label} ({extra})");
+            }
+        }
+    }
+    for j in 0..groups.len() {
+        if groups[..j].iter().any(|g| g.label == groups[j].label) {
+            let base = groups[j].label.clone();
+            let mut n = 2;
+            while groups.iter().any(|g| g.label == format!("{base} #{n}")) {
+                n += 1;
+            }
+            groups[j].label = format!("{base} #{n}");
+        }
+    }
+}
+
+/// The runs' curves, grouped: runs share a curve when they share a label and their
+/// experiment ([`experiment`]; CSV rows: their label alone), in the order first given, with
+/// [`distinct_labels`].
+///
+/// # Errors
+/// Unreadable runs, runs without the metric (within `--max-steps`).
+fn group_runs(runs: &[std::path::PathBuf], metric: &str, opts: &PlotOptions) -> Result<Vec<Group>> {
+    let mut groups: Vec<Group> = Vec::new();
+    for dir in runs {
+        let csv = is_csv(dir);
+        let cfg = if csv || (opts.label_by_dir && !dir.join(rundir::CONFIG).is_file()) {
+            None
+        } else {
+            Some(rundir::load_config(dir)?)
+        };
+        let label = match &cfg {
+            Some(c) if !opts.label_by_dir => c.label(),
+            _ => dir_label(dir),
+        };
+        let seed = match &cfg {
+            Some(c) => Some(c.train.seed),
+            None => split_seed(&run_name(dir)).map(|(_, k)| k),
+        };
+        let experiment = cfg.as_ref().map(|c| experiment(dir, c)).transpose()?;
+        let mut curve = metric_curve(dir, metric)?;
+        if let Some(cap) = opts.max_steps {
+            curve.retain(|p| p.0 <= cap);
+            if curve.is_empty() {
+                return Err(CliError::run_dir(
+                    dir,
+                    format!("no `{metric}` value within {cap} env steps"),
+                ));
+            }
+        }
+        let run = (seed, dir.clone());
+        match groups
+            .iter_mut()
+            .find(|g| g.label == label && g.experiment == experiment)
+        {
+            Some(g) => {
+                g.runs.push(run);
+                g.curves.push(curve);
+            }
+            None => groups.push(Group {
+                label,
+                experiment,
+                runs: vec![run],
+                curves: vec![curve],
+            }),
+        }
+    }
+    distinct_labels(&mut groups);
+    Ok(groups)
+}
+
+/// A message for each run whose curve holds a run of the same seed before it.
+fn repeated_seeds(groups: &[Group]) -> Vec<String> {
+    let mut out = Vec::new();
+    for g in groups {
+        for (i, (seed, dir)) in g.runs.iter().enumerate() {
+            if let Some(k) = seed
+                && let Some((_, first)) = g.runs[..i].iter().find(|r| r.0 == Some(*k))
+            {
+                out.push(format!(
+                    "`{}` holds seed {k} twice ({} and {}): they are one trial repeated, not \
+                     independent trials, and the band understates the spread over seeds",
+                    g.label,
+                    first.display(),
+                    dir.display()
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// `zoac plot RUN... --out FILE [--metric M] [--band B] [--label-by-dir] [--max-steps S]`: a
 /// `metrics.csv` column (default the evaluation return; see [`METRICS`]) against env steps,
-/// the mean and the band (95 % interval, or lowest to highest) over the runs sharing a label.
+/// the mean and the band (95 % interval, or lowest to highest) over the runs of each curve:
+/// the runs that share a label and their config but for [`NOT_THE_EXPERIMENT`] (CSV rows: their
+/// label). Curves that would share a label get the settings that set them apart; a curve with
+/// one seed twice is warned about on stderr.
 ///
 /// # Errors
-/// Unreadable runs, runs without the metric, an unknown metric, a bad output name, drawing
-/// failures.
+/// Unreadable runs, runs without the metric, an unknown metric, a bad output name or one in a
+/// folder that does not exist, drawing failures.
 pub fn plot(runs: &[std::path::PathBuf], out: &Path, opts: &PlotOptions) -> Result<()> {
     let (metric, spread) = (opts.metric.as_str(), opts.spread);
     let format = format_of(out)?;
+    check_out_folder(out)?;
     let Some(&(_, y_desc)) = METRICS.iter().find(|m| m.0 == metric) else {
         let known: Vec<&str> = METRICS.iter().map(|m| m.0).collect();
         return Err(CliError::invalid(
@@ -486,31 +761,13 @@ pub fn plot(runs: &[std::path::PathBuf], out: &Path, opts: &PlotOptions) -> Resu
             "give at least one run directory",
         ));
     }
-    let mut groups: Vec<(String, Vec<Curve>)> = Vec::new();
-    for dir in runs {
-        let label = if opts.label_by_dir || is_csv(dir) {
-            dir_label(dir)
-        } else {
-            rundir::load_config(dir)?.label()
-        };
-        let mut curve = metric_curve(dir, metric)?;
-        if let Some(cap) = opts.max_steps {
-            curve.retain(|p| p.0 <= cap);
-            if curve.is_empty() {
-                return Err(CliError::run_dir(
-                    dir,
-                    format!("no `{metric}` value within {cap} env steps"),
-                ));
-            }
-        }
-        match groups.iter_mut().find(|g| g.0 == label) {
-            Some(g) => g.1.push(curve),
-            None => groups.push((label, vec![curve])),
-        }
+    let groups = group_runs(runs, metric, opts)?;
+    for warning in repeated_seeds(&groups) {
+        eprintln!("warning: {warning}");
     }
     let bands: Vec<Band> = groups
         .into_iter()
-        .map(|(l, c)| band(l, &c, spread))
+        .map(|g| band(g.label, &g.curves, spread))
         .collect();
     ensure_font(out)?;
     let default_title = if metric == "eval_return" {
@@ -632,6 +889,7 @@ pub fn plot_policy(dir: &Path, out: &Path, best: bool, trajectories: usize) -> R
         ));
     }
     let format = format_of(out)?;
+    check_out_folder(out)?;
     let run = Loaded::new(dir, best)?;
     let mut env: Box<dyn Env> = run.task.make()?;
     let space = env.observation_space();
@@ -770,6 +1028,81 @@ mod tests {
         assert_eq!(dir_label(Path::new("a/top-b")), "top-b");
         assert_eq!(dir_label(Path::new("a/x-seed")), "x-seed");
         assert!(Spread::parse("sd").is_err());
+    }
+
+    /// What sets configs apart is named by the shortest end of its key path that is unique
+    /// among the differences; the seed, budget, checkpoints and evaluation are no difference.
+    #[test]
+    fn configs_are_told_apart_by_their_differing_settings() {
+        let cfg = |policy: &str, critic: Vec<usize>, seed: u64| {
+            let mut c = RunConfig {
+                env: "InvertedPendulum-v5".into(),
+                policy: policy.parse().unwrap(),
+                ..RunConfig::default()
+            };
+            c.train.seed = seed;
+            if let zoac_core::Algorithm::Zoac(z) = &mut c.train.algorithm {
+                z.critic.hidden = critic;
+            }
+            experiment(Path::new("r"), &c).unwrap()
+        };
+        let a = cfg("mlp:8", vec![256, 256], 0);
+        let b = cfg("mlp:32", vec![256, 256], 0);
+        assert_eq!(settings_apart(&[&a, &b]), ["hidden=[8]", "hidden=[32]"]);
+        let c = cfg("mlp:32", vec![64], 0);
+        assert_eq!(
+            settings_apart(&[&a, &b, &c]),
+            [
+                "policy.hidden=[8], critic.hidden=[256,256]",
+                "policy.hidden=[32], critic.hidden=[256,256]",
+                "policy.hidden=[32], critic.hidden=[64]"
+            ]
+        );
+        let mut other = RunConfig {
+            env: "InvertedPendulum-v5".into(),
+            policy: "mlp:8".parse().unwrap(),
+            steps: 77,
+            checkpoint_every: 3,
+            ..RunConfig::default()
+        };
+        other.train.seed = 9;
+        other.train.eval_every = 1;
+        other.train.eval_episodes = 2;
+        assert_eq!(experiment(Path::new("r"), &other).unwrap(), a);
+        other.train.noise_table_size += 1;
+        assert_eq!(
+            settings_apart(&[&a, &experiment(Path::new("r"), &other).unwrap()]),
+            ["noise_table_size=25000000", "noise_table_size=25000001"]
+        );
+    }
+
+    #[test]
+    fn labels_that_coincide_are_made_distinct() {
+        let group = |label: &str, experiment: Option<serde_json::Value>| Group {
+            label: label.into(),
+            experiment,
+            runs: Vec::new(),
+            curves: Vec::new(),
+        };
+        let mut groups = vec![
+            group("x", Some(serde_json::json!({"a": 1, "b": "tanh"}))),
+            group("x", None),
+            group("x", Some(serde_json::json!({"a": 1, "b": "relu"}))),
+            group("x (b=relu)", None),
+            group("y", None),
+        ];
+        distinct_labels(&mut groups);
+        let labels: Vec<&str> = groups.iter().map(|g| g.label.as_str()).collect();
+        assert_eq!(
+            labels,
+            [
+                "x (b=tanh)",
+                "x (no config)",
+                "x (b=relu)",
+                "x (b=relu) #2",
+                "y"
+            ]
+        );
     }
 
     #[test]

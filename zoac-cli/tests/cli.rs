@@ -856,6 +856,215 @@ fn inspect_and_list() {
     }
 }
 
+/// A run directory for `zoac plot`: the config `zoac train ARGS` resolves (`--dry-run`) and a
+/// `metrics.csv` of evaluations at 1000, 2000 and 3000 steps.
+fn plot_run(dir: &Path, name: &str, train_args: &[&str], returns: [f64; 3]) -> PathBuf {
+    let run = dir.join(name);
+    std::fs::create_dir_all(&run).unwrap();
+    let out = run_ok(zoac().args(["train", "--dry-run"]).args(train_args));
+    std::fs::write(run.join("config.toml"), &out.stdout).unwrap();
+    let rows: String = returns
+        .iter()
+        .enumerate()
+        .map(|(i, r)| format!("{},{},0.1,0,{r},,0,1,,\n", i + 1, 1000 * (i + 1)))
+        .collect();
+    std::fs::write(
+        run.join("metrics.csv"),
+        format!(
+            "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,\
+             steps_per_s,value_bias,value_pi\n{rows}"
+        ),
+    )
+    .unwrap();
+    run
+}
+
+/// Runs `zoac plot ARGS --out curves.svg` in `dir`: the SVG and stderr.
+fn plot_svg(dir: &Path, args: &[&Path]) -> (String, String) {
+    let out = run_ok(
+        zoac()
+            .current_dir(dir)
+            .arg("plot")
+            .args(args)
+            .args(["--out", "curves.svg"]),
+    );
+    (
+        std::fs::read_to_string(dir.join("curves.svg")).unwrap(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Runs are one curve only when their resolved configs agree but for the seed, the budget,
+/// checkpoints and the evaluation's settings; curves that would share a label are told apart
+/// by their settings; a seed given twice is warned about. CSV rows keep their file-name labels.
+#[test]
+fn plot_draws_one_curve_per_config() {
+    let d = scratch("plot-configs");
+    let ip = ["--env", "InvertedPendulum-v5", "--seed"];
+    let args = |seed: &'static str, more: &[&'static str]| {
+        let mut a: Vec<&str> = ip.to_vec();
+        a.push(seed);
+        a.extend_from_slice(more);
+        a
+    };
+    let small = plot_run(
+        &d,
+        "small",
+        &args("0", &["--policy", "mlp:8"]),
+        [1.0, 2.0, 3.0],
+    );
+    let large = plot_run(
+        &d,
+        "large",
+        &args("0", &["--policy", "mlp:32"]),
+        [1.0, 5.0, 9.0],
+    );
+    // Another seed of the small network, with another budget and evaluation spacing.
+    let small1 = plot_run(
+        &d,
+        "small1",
+        &args(
+            "1",
+            &[
+                "--policy",
+                "mlp:8",
+                "--steps",
+                "5000",
+                "--eval-every",
+                "3",
+                "--eval-episodes",
+                "4",
+                "--checkpoint-every",
+                "2",
+            ],
+        ),
+        [2.0, 3.0, 4.0],
+    );
+    let (svg, err) = plot_svg(&d, &[&small, &large, &small1]);
+    assert!(
+        svg.contains("\nInvertedPendulum-v5 mlp zoac (hidden=[8]) (n=2)\n"),
+        "{svg}"
+    );
+    assert!(
+        svg.contains("\nInvertedPendulum-v5 mlp zoac (hidden=[32]) (n=1)\n"),
+        "{svg}"
+    );
+    assert!(!svg.contains("mlp zoac (n="), "{svg}");
+    assert!(!err.contains("warning"), "{err}");
+    // One config, one label: no settings appended.
+    let (svg, _) = plot_svg(&d, &[&small, &small1]);
+    assert!(
+        svg.contains("\nInvertedPendulum-v5 mlp zoac (n=2)\n"),
+        "{svg}"
+    );
+    // A seed twice in one curve is no independent trial.
+    let again = d.join("again");
+    std::fs::create_dir_all(&again).unwrap();
+    for f in ["config.toml", "metrics.csv"] {
+        std::fs::copy(small.join(f), again.join(f)).unwrap();
+    }
+    let (svg, err) = plot_svg(&d, &[&small, &again, &large]);
+    assert!(svg.contains("(hidden=[8]) (n=2)"), "{svg}");
+    assert!(
+        err.contains("warning: `InvertedPendulum-v5 mlp zoac (hidden=[8])` holds seed 0 twice")
+            && err.contains("again"),
+        "{err}"
+    );
+    // Seed 0 of the small and of the large network are in different curves: no warning.
+    let (_, err) = plot_svg(&d, &[&small, &large]);
+    assert!(!err.contains("warning"), "{err}");
+    // --label-by-dir: directory names, still one curve per config.
+    let v0 = plot_run(
+        &d,
+        "v-seed0",
+        &args("0", &["--policy", "mlp:8"]),
+        [1.0, 2.0, 3.0],
+    );
+    let v1 = plot_run(
+        &d,
+        "v-seed1",
+        &args("1", &["--policy", "mlp:8"]),
+        [2.0, 2.0, 3.0],
+    );
+    let v2 = plot_run(
+        &d,
+        "v-seed2",
+        &args("2", &["--policy", "mlp:32"]),
+        [2.0, 2.0, 3.0],
+    );
+    let label_by_dir = |runs: &[&Path]| {
+        let out = run_ok(zoac().current_dir(&d).arg("plot").args(runs).args([
+            "--label-by-dir",
+            "--out",
+            "dirs.svg",
+        ]));
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
+        std::fs::read_to_string(d.join("dirs.svg")).unwrap()
+    };
+    let svg = label_by_dir(&[&v0, &v1, &small]);
+    assert!(
+        svg.contains("\nv (n=2)\n") && svg.contains("\nsmall (n=1)\n"),
+        "{svg}"
+    );
+    let svg = label_by_dir(&[&v0, &v1, &v2]);
+    assert!(
+        svg.contains("\nv (hidden=[8]) (n=2)\n") && svg.contains("\nv (hidden=[32]) (n=1)\n"),
+        "{svg}"
+    );
+    // Committed CSV rows: labelled by file name without `-seed<k>`, grouped by label.
+    let table1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/table1");
+    let csvs: Vec<PathBuf> = (0..5)
+        .map(|k| table1.join(format!("ars-hopper-seed{k}.csv")))
+        .collect();
+    let refs: Vec<&Path> = csvs.iter().map(PathBuf::as_path).collect();
+    let (svg, err) = plot_svg(&d, &refs);
+    assert!(svg.contains("\nars-hopper (n=5)\n"), "{svg}");
+    assert!(!err.contains("warning"), "{err}");
+    // The same file twice is one seed twice.
+    let (svg, err) = plot_svg(&d, &[refs[0], refs[1], refs[0]]);
+    assert!(svg.contains("\nars-hopper (n=3)\n"), "{svg}");
+    assert!(err.contains("holds seed 0 twice"), "{err}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// An output file in a folder that does not exist is refused by name before anything is drawn
+/// (the backends' own error named neither).
+#[test]
+fn plot_into_a_missing_folder_names_it() {
+    let d = scratch("plot-nodir");
+    let run = plot_run(
+        &d,
+        "run",
+        &["--env", "Pendulum-v1", "--seed", "0"],
+        [1.0, 2.0, 3.0],
+    );
+    let run = run.to_str().unwrap();
+    for name in ["a.png", "a.svg"] {
+        bad(
+            &d,
+            &["plot", run, "--out", &format!("nodir/{name}")],
+            &format!("invalid setting `--out` = nodir/{name}: its folder nodir does not exist"),
+        );
+    }
+    std::fs::write(d.join("file"), "").unwrap();
+    bad(
+        &d,
+        &["plot", run, "--out", "file/a.png"],
+        "file is not a folder",
+    );
+    assert!(!d.join("nodir").exists());
+    // plot-policy checks the same before it loads the run.
+    bad(
+        &d,
+        &["plot-policy", run, "--out", "nodir/map.svg"],
+        "its folder nodir does not exist",
+    );
+    // A file name without a folder is in the working directory.
+    run_ok(zoac().current_dir(&d).args(["plot", run, "--out", "a.svg"]));
+    assert!(d.join("a.svg").is_file());
+    std::fs::remove_dir_all(&d).ok();
+}
+
 /// Runs `zoac` with `args` in `dir`; expects a failure with exactly one line on stderr that
 /// contains `needle` and no panic.
 fn bad(dir: &Path, args: &[&str], needle: &str) {
