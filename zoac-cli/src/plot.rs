@@ -68,8 +68,9 @@ enum Format {
     Svg,
 }
 
+/// The backend for `out`, once its folder is known to exist ([`check_out_folder`]).
 fn format_of(out: &Path) -> Result<Format> {
-    match out
+    let format = match out
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
@@ -82,7 +83,9 @@ fn format_of(out: &Path) -> Result<Format> {
             out.display(),
             "must end in .png or .svg",
         )),
-    }
+    }?;
+    check_out_folder(out)?;
+    Ok(format)
 }
 
 /// Refuses an output file whose folder does not exist (the backends would fail only when
@@ -745,7 +748,6 @@ fn repeated_seeds(groups: &[Group]) -> Vec<String> {
 pub fn plot(runs: &[std::path::PathBuf], out: &Path, opts: &PlotOptions) -> Result<()> {
     let (metric, spread) = (opts.metric.as_str(), opts.spread);
     let format = format_of(out)?;
-    check_out_folder(out)?;
     let Some(&(_, y_desc)) = METRICS.iter().find(|m| m.0 == metric) else {
         let known: Vec<&str> = METRICS.iter().map(|m| m.0).collect();
         return Err(CliError::invalid(
@@ -889,7 +891,6 @@ pub fn plot_policy(dir: &Path, out: &Path, best: bool, trajectories: usize) -> R
         ));
     }
     let format = format_of(out)?;
-    check_out_folder(out)?;
     let run = Loaded::new(dir, best)?;
     let mut env: Box<dyn Env> = run.task.make()?;
     let space = env.observation_space();

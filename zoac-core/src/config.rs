@@ -270,6 +270,14 @@ impl Algorithm {
             Algorithm::Ars(c) => c.workers,
         }
     }
+    /// Perturbations drawn per iteration: `n · H` for ZOAC, the directions for ES and ARS.
+    pub fn perturbations(&self) -> usize {
+        match self {
+            Algorithm::Zoac(z) => z.workers.saturating_mul(z.segments),
+            Algorithm::Es(e) => e.directions,
+            Algorithm::Ars(a) => a.directions,
+        }
+    }
     /// Short name: `zoac`, `es`, `ars`.
     pub fn name(&self) -> &'static str {
         match self {
@@ -529,11 +537,7 @@ impl TrainConfig {
         // with fewer offsets than one iteration's perturbations repeats some of them every
         // iteration (one offset, when it is as long as θ).
         let offsets = self.noise_table_size - num_params + 1;
-        let drawn = match &self.algorithm {
-            Algorithm::Zoac(z) => z.workers.saturating_mul(z.segments),
-            Algorithm::Es(e) => e.directions,
-            Algorithm::Ars(a) => a.directions,
-        };
+        let drawn = self.algorithm.perturbations();
         if offsets < drawn {
             return Err(Error::invalid(
                 "noise_table_size",

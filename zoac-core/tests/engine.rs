@@ -412,10 +412,7 @@ fn errors_are_reported_not_carried() {
     // A table as long as θ has one perturbation to give: refused, with the count needed.
     let d = zoac_core::Parameterized::num_params(&lin());
     let mut c = zoac_config(1);
-    let drawn = match &c.algorithm {
-        Algorithm::Zoac(z) => z.workers * z.segments,
-        _ => unreachable!(),
-    };
+    let drawn = c.algorithm.perturbations();
     c.noise_table_size = d;
     let e = Trainer::new(c.clone(), factory(), lin())
         .err()
