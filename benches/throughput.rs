@@ -3,8 +3,10 @@
 //! `cargo bench --bench throughput [-- FILTER]` (FILTER: a substring of a case name,
 //! `hopper-linear`, `hopper-neural`, `halfcheetah-linear`; `hopper-linear` also matches
 //! `hopper-linear-l64`, the former minibatch count, `hopper-linear-n8N10`, the Hopper variant
-//! with n = 8, N = 10, and `hopper-linear-n8N10-aaf`, the same with the actor's advantages
-//! after the critic's fit, whose fit cannot overlap the next rollouts). For every case and for 1 and 2
+//! with n = 8, N = 10, `hopper-linear-n8N10-aaf`, the same with the actor's advantages
+//! after the critic's fit, whose fit cannot overlap the next rollouts, `-aaf-m1`, that with one
+//! critic epoch instead of three, and `-aafd`, that with the actor's step one iteration late,
+//! whose fit overlaps the next rollouts again). For every case and for 1 and 2
 //! threads (a rayon pool of that size, everything run inside `install`), measured back to back
 //! in the same process:
 //!
@@ -115,13 +117,18 @@ struct Case {
     rollout_len: usize,
     /// `H`.
     segments: usize,
-    /// `L` (`M` stays at the default 3).
+    /// `L`.
     minibatches: usize,
+    /// `M` (3, Table 3's, in every case but one).
+    epochs: usize,
     /// New episodes at every iteration (as `configs/zoac-halfcheetah-linear.toml`).
     restart_episodes: bool,
     /// The actor's advantages from the critic after its fit: the fit cannot overlap the next
     /// rollouts, and every row is valued twice.
     advantages_after_fit: bool,
+    /// With `advantages_after_fit`: the actor's step one iteration late, so the fit overlaps
+    /// the next rollouts again (rows still valued twice).
+    delayed_actor_step: bool,
 }
 
 impl Case {
@@ -132,11 +139,13 @@ impl Case {
             segments: self.segments,
             critic: MlpCriticConfig {
                 minibatches: self.minibatches,
+                epochs: self.epochs,
                 ..MlpCriticConfig::default()
             },
             use_critic,
             restart_episodes: self.restart_episodes,
             advantages_after_fit: use_critic && self.advantages_after_fit,
+            delayed_actor_step: use_critic && self.advantages_after_fit && self.delayed_actor_step,
             ..ZoacConfig::default()
         }
     }
@@ -1082,7 +1091,8 @@ where
     let critic = MlpCritic::<f32>::new(od, &case.zoac(true).critic, &mut ZRng::seed_from_u64(0))?;
     // With the advantages after the fit every row is valued twice.
     let passes = if case.advantages_after_fit { 2.0 } else { 1.0 };
-    let flops = passes * critic.flops_per_sample_forward() + 3.0 * critic.flops_per_sample_fit();
+    let flops = passes * critic.flops_per_sample_forward()
+        + case.epochs as f64 * critic.flops_per_sample_fit();
     let shapes = critic_shapes(od, 256, case.batch());
     // On a 1-thread pool: the critic is data-parallel over whatever pool it runs in.
     let critic_s = rayon::ThreadPoolBuilder::new()
@@ -1356,7 +1366,7 @@ fn notes(cases: &[Case], rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "Cases (ZOAC defaults otherwise: σ = 0.04, critic (256, 256) tanh f32, M = 3 epochs):"
+        "Cases (ZOAC defaults otherwise: σ = 0.04, critic (256, 256) tanh f32):"
     );
     for c in cases {
         let spi = rows
@@ -1365,13 +1375,14 @@ fn notes(cases: &[Case], rows: &[Row]) -> String {
             .map_or(f64::NAN, |r| r.e2e.steps_per_iter);
         let _ = writeln!(
             s,
-            "- `{}`: n = {}, N = {}, H = {}, L = {} → at most {} rows per iteration ({:.0} on \
+            "- `{}`: n = {}, N = {}, H = {}, L = {}, M = {} → at most {} rows per iteration ({:.0} on \
              average: segments are cut by episode ends), minibatch {}{}{}.",
             c.name,
             c.workers,
             c.rollout_len,
             c.segments,
             c.minibatches,
+            c.epochs,
             c.rows(),
             spi,
             c.batch(),
@@ -1380,10 +1391,15 @@ fn notes(cases: &[Case], rows: &[Row]) -> String {
             } else {
                 ""
             },
-            if c.advantages_after_fit {
-                ", the actor's advantages after the critic's fit (no overlap; two value passes)"
-            } else {
-                ""
+            match (c.advantages_after_fit, c.delayed_actor_step) {
+                (true, false) => {
+                    ", the actor's advantages after the critic's fit (no overlap; two value passes)"
+                }
+                (true, true) => {
+                    ", the actor's advantages after the critic's fit and its step one iteration \
+                     late (the fit overlaps the next rollouts; two value passes)"
+                }
+                _ => "",
             }
         );
     }
@@ -1735,8 +1751,10 @@ fn main() -> BoxResult<()> {
         rollout_len: 20,
         segments: 16,
         minibatches: 20,
+        epochs: 3,
         restart_episodes: false,
         advantages_after_fit: false,
+        delayed_actor_step: false,
     };
     // Hopper linear with n = 8, N = 10 (docs/results/variants/zoac-hopper-linear-n8N10H16.toml).
     let n8n10 = Case {
@@ -1753,6 +1771,23 @@ fn main() -> BoxResult<()> {
         Case {
             name: "hopper-linear-n8N10-aaf",
             advantages_after_fit: true,
+            ..n8n10.clone()
+        },
+        // The same with one critic epoch (M = 1) instead of Table 3's three: a third of the
+        // fit that the rollouts wait for.
+        Case {
+            name: "hopper-linear-n8N10-aaf-m1",
+            advantages_after_fit: true,
+            epochs: 1,
+            ..n8n10.clone()
+        },
+        // The advantages after the fit with the actor's step one iteration late
+        // (docs/results/variants/zoac-hopper-linear-n8N10H16-aaf-delayed.toml): the fit
+        // overlaps the next rollouts again.
+        Case {
+            name: "hopper-linear-n8N10-aafd",
+            advantages_after_fit: true,
+            delayed_actor_step: true,
             ..n8n10
         },
         // The default of the third to the tenth session (64 critic minibatches), for comparison.
@@ -1763,8 +1798,10 @@ fn main() -> BoxResult<()> {
             rollout_len: 20,
             segments: 16,
             minibatches: 64,
+            epochs: 3,
             restart_episodes: false,
             advantages_after_fit: false,
+            delayed_actor_step: false,
         },
         Case {
             name: "hopper-neural",
@@ -1773,8 +1810,10 @@ fn main() -> BoxResult<()> {
             rollout_len: 10,
             segments: 32,
             minibatches: 12,
+            epochs: 3,
             restart_episodes: false,
             advantages_after_fit: false,
+            delayed_actor_step: false,
         },
         Case {
             name: "halfcheetah-linear",
@@ -1783,8 +1822,10 @@ fn main() -> BoxResult<()> {
             rollout_len: 20,
             segments: 16,
             minibatches: 12,
+            epochs: 3,
             restart_episodes: true,
             advantages_after_fit: false,
+            delayed_actor_step: false,
         },
     ];
     // `ZOAC_THROUGHPUT_MINIBATCHES=4,32`: Hopper linear with these critic minibatch counts
@@ -1919,7 +1960,7 @@ fn main() -> BoxResult<()> {
              `MlpCritic::flops_per_sample_forward` (the value pass over every visited state: \
              2·Σ fan_in·fan_out + biases), f_fit = `MlpCritic::flops_per_sample_fit` (forward \
              products + `δAᵀ` + `Wᵀδ` ≈ forward + 2 × forward, minus the unneeded input-layer \
-             `Wᵀδ`), M = 3; with the advantages after the fit (the `-aaf` case) 2 · f_fwd, \
+             `Wᵀδ`), M the case's epochs; with the advantages after the fit (the `-aaf` cases) 2 · f_fwd, \
              the rows being valued again after the fit.\n\
              - limit = 1 / (1/raw + F/G); end-to-end: `Trainer::iterate` (`eval_every = 0`), \
              median of {BLOCKS} blocks of {BLOCK_ITERS} iterations after {WARMUP_ITERS} warm-up \

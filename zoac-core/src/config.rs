@@ -76,6 +76,7 @@ impl Default for ObsNormConfig {
 /// | `reward_scale` | 1 | training rewards are `(r − reward_shift) · reward_scale` (the critic's units; see the field) | finite, > 0 |
 /// | `restart_episodes` | false | every worker starts a new episode at the start of each iteration (the running one is cut off there and bootstraps) | |
 /// | `advantages_after_fit` | false | the actor's advantages from the critic after this iteration's fit instead of before it (Algorithm 1) | needs `use_critic`; one process |
+/// | `delayed_actor_step` | false | with `advantages_after_fit`, the actor's step applied one iteration late, so the fit overlaps the next rollouts | needs `advantages_after_fit` |
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ZoacConfig {
@@ -135,6 +136,15 @@ pub struct ZoacConfig {
     /// rollouts), and one process only. Left out of the written config when `false`.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub advantages_after_fit: bool,
+    /// With `advantages_after_fit`: `true` applies the actor's step for iteration k's data
+    /// after iteration k + 1's rollouts instead of before them. The critic's fit on iteration
+    /// k's data then runs beside those rollouts, as without `advantages_after_fit`, and the
+    /// step is the same one, from the fitted critic's advantages, one iteration late: the
+    /// rollouts of iteration k + 1 use θ without it (a one-step stale gradient). Not in the
+    /// paper or the authors' code. The last iteration's step is never applied. Left out of the
+    /// written config when `false`.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub delayed_actor_step: bool,
 }
 
 impl Default for ZoacConfig {
@@ -159,6 +169,7 @@ impl Default for ZoacConfig {
             reward_scale: 1.0,
             restart_episodes: false,
             advantages_after_fit: false,
+            delayed_actor_step: false,
         }
     }
 }
@@ -404,6 +415,13 @@ impl ZoacConfig {
                 "advantages_after_fit",
                 "true",
                 "needs use_critic = true (there is no critic to fit)",
+            ));
+        }
+        if self.delayed_actor_step && !self.advantages_after_fit {
+            return Err(Error::invalid(
+                "delayed_actor_step",
+                "true",
+                "needs advantages_after_fit = true (without it the step is not delayed by the fit)",
             ));
         }
         let steps = self

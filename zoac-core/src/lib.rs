@@ -44,8 +44,8 @@ pub use normalizer::ObsNormalizer;
 pub use optim::{Adam, AdamConfig};
 pub use policy::{Parameterized, Policy};
 pub use trainer::{
-    BestAt, Checkpoint, Control, IterReport, Observer, PastBudgetEval, RunLimits, StopReason,
-    Trainer,
+    BestAt, Checkpoint, Control, IterReport, Observer, PastBudgetEval, PendingStep, RunLimits,
+    StopReason, Trainer,
 };
 
 /// The items a training script needs.

@@ -160,6 +160,20 @@ pub(crate) struct Worker<E, P> {
     pub next_values: Vec<f64>,
     pub deltas: Vec<f64>,
     pub targets: Vec<f64>,
+    /// The previous iteration's step data (`delayed_actor_step`), swapped in and out with
+    /// [`Worker::swap_previous`]: no copy, and the buffers keep their capacity.
+    previous: StepData,
+}
+
+/// What a worker's segment advantages are computed from, besides the critic's values.
+#[derive(Default)]
+struct StepData {
+    rewards: Vec<f64>,
+    terminated: Vec<bool>,
+    ends: Vec<bool>,
+    boot_steps: Vec<usize>,
+    tail_boot: bool,
+    segments: Vec<Segment>,
 }
 
 impl<E: Env, P: Policy> Worker<E, P> {
@@ -192,7 +206,22 @@ impl<E: Env, P: Policy> Worker<E, P> {
             deltas: Vec::new(),
             targets: Vec::new(),
             cursor: Cursor::start(0, 0, id, None, 0),
+            previous: StepData::default(),
         }
+    }
+
+    /// Swaps this iteration's rewards, episode ends, bootstrap layout and segments with the
+    /// ones kept aside: called at an iteration's end it keeps them for the next iteration (whose
+    /// rollout clears the swapped-in buffers), called again it shows them in place of the
+    /// current ones, and a third call puts them back.
+    pub fn swap_previous(&mut self) {
+        let p = &mut self.previous;
+        std::mem::swap(&mut self.rewards, &mut p.rewards);
+        std::mem::swap(&mut self.terminated, &mut p.terminated);
+        std::mem::swap(&mut self.ends, &mut p.ends);
+        std::mem::swap(&mut self.boot_steps, &mut p.boot_steps);
+        std::mem::swap(&mut self.tail_boot, &mut p.tail_boot);
+        std::mem::swap(&mut self.segments, &mut p.segments);
     }
 
     /// Number of steps taken this iteration.

@@ -267,6 +267,19 @@ pub struct Checkpoint<C> {
     /// another.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub task_fingerprint: Option<String>,
+    /// `delayed_actor_step`: the actor's step computed from the last iteration's data, which
+    /// the next iteration applies after its rollouts (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pending_actor_step: Option<PendingStep>,
+}
+
+/// An actor step computed but not yet applied (`delayed_actor_step`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PendingStep {
+    /// The direction given to the actor's optimizer (the negated gradient).
+    pub direction: Vec<f64>,
+    /// The gradient's norm, reported by the iteration that applies the step.
+    pub grad_norm: f64,
 }
 
 /// Current checkpoint format.
@@ -603,6 +616,14 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     /// Loss of a fit applied early by [`Trainer::flush`], reported by the next iteration as if
     /// the fit had overlapped it.
     flushed_loss: Option<f64>,
+    /// `delayed_actor_step`: the workers' previous step data ([`Worker::swap_previous`]),
+    /// `seg_index`, `seg_sign` and `value_obs` hold an iteration whose actor step has not
+    /// been computed yet (it needs the critic fitted on that iteration's data).
+    step_data_pending: bool,
+    /// `delayed_actor_step`: `step_dir` holds a step not applied yet, from a gradient of
+    /// norm `pending_norm`.
+    step_pending: bool,
+    pending_norm: f64,
     /// The task's [`Env::fingerprint`], taken once when the trainer is built.
     fingerprint: Option<String>,
     /// The ranks of this run, and this rank's workers (ids `local`).
@@ -765,6 +786,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             value_out: Vec::new(),
             pending_fit: None,
             flushed_loss: None,
+            step_data_pending: false,
+            step_pending: false,
+            pending_norm: 0.0,
             fingerprint,
             algorithm: Arc::new(config.algorithm.clone()),
             config,
@@ -923,6 +947,29 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         t.past_budget = ckpt.best_past_budget;
         t.wall_before = ckpt.wall_time_s;
         t.flushed_loss = ckpt.flushed_loss;
+        let delayed = matches!(&t.config.algorithm, Algorithm::Zoac(z) if z.delayed_actor_step);
+        match (ckpt.pending_actor_step, delayed) {
+            (None, _) => {}
+            (Some(p), true) => {
+                check_len(
+                    "checkpoint pending actor step",
+                    t.theta.len(),
+                    p.direction.len(),
+                )?;
+                check_finite("checkpoint pending actor step", &p.direction)?;
+                check_finite("checkpoint pending actor step's norm", &[p.grad_norm])?;
+                t.step_dir = p.direction;
+                t.pending_norm = p.grad_norm;
+                t.step_pending = true;
+            }
+            (Some(_), false) => {
+                return Err(Error::CheckpointMismatch(
+                    "the checkpoint holds a pending actor step but the config has no \
+                     delayed_actor_step"
+                        .into(),
+                ));
+            }
+        }
         Ok(t)
     }
 
@@ -937,6 +984,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 let mut rng = rng_for(self.config.seed, Stream::Critic, it, 0, 0);
                 let loss = finite_loss(critic.fit(&self.fit_obs, &self.fit_targets, &mut rng)?)?;
                 self.flushed_loss = Some(loss);
+                self.delayed_step()?;
                 Ok(Some(loss))
             }
             _ => Ok(None),
@@ -969,6 +1017,10 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             wall_time_s: self.wall_time_s(),
             flushed_loss: self.flushed_loss,
             task_fingerprint: self.fingerprint.clone(),
+            pending_actor_step: self.step_pending.then(|| PendingStep {
+                direction: self.step_dir.clone(),
+                grad_norm: self.pending_norm,
+            }),
         })
     }
 
@@ -1560,6 +1612,10 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     }
 
     fn iterate_zoac(&mut self, z: &crate::config::ZoacConfig) -> Result<(f64, Option<f64>)> {
+        let delayed = z.advantages_after_fit && z.delayed_actor_step;
+        if delayed {
+            self.check_one_process("delayed_actor_step")?;
+        }
         // 1. Rollouts with timestep-wise perturbation.
         let store_obs = z.use_critic;
         let theta = std::mem::take(&mut self.theta);
@@ -1622,6 +1678,18 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         self.normalizer = normalizer;
         res?;
         let critic_loss = fit?.or(self.flushed_loss.take());
+        // `delayed_actor_step`: the critic is now fitted on the previous iteration's data, so
+        // that iteration's step can be computed (unless `flush` did it) and applied.
+        let mut grad_norm = 0.0;
+        if delayed {
+            self.delayed_step()?;
+            if std::mem::take(&mut self.step_pending) {
+                if let Some(opt) = self.actor_opt.as_mut() {
+                    opt.step(&mut self.theta, &self.step_dir)?;
+                }
+                grad_norm = self.pending_norm;
+            }
+        }
 
         // 2–3. Critic values (before the update), segment advantages (Eq. 15), targets (Eq. 13).
         let od = self.normalizer.dim();
@@ -1693,18 +1761,20 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         //    with the fitted critic.
         if self.critic.is_some() {
             self.pending_fit = Some(self.iteration);
+            if delayed {
+                for w in &mut self.workers {
+                    w.swap_previous();
+                }
+                self.step_data_pending = true;
+                return Ok((grad_norm, critic_loss));
+            }
             if z.advantages_after_fit {
-                self.advantages_after_fit(gl_adv, z.gamma)?;
+                self.advantages_after_fit(z)?;
             }
         }
 
         // 5. Actor step along Eq. 16 (zeroth order).
-        let count = self.shape_weights(z.shaping, z.top_b.map(|b| (b, z.top_b_by)))?;
-        let scale = 1.0 / (count as f64 * z.sigma);
-        let grad_norm = self.accumulate_gradient(scale)?;
-        for (s, g) in self.step_dir.iter_mut().zip(&self.grad) {
-            *s = -g; // Adam descends; Eq. 16 ascends.
-        }
+        let grad_norm = self.actor_direction(z)?;
         if let Some(opt) = self.actor_opt.as_mut() {
             opt.step(&mut self.theta, &self.step_dir)?;
         }
@@ -1760,37 +1830,99 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         )
     }
 
-    /// `advantages_after_fit`: fits the critic on this iteration's data now, values the same
-    /// rows again with it and recomputes every segment's advantage (in the same order).
-    fn advantages_after_fit(&mut self, gl_adv: f64, gamma: f64) -> Result<()> {
+    /// `delayed_actor_step`: when an iteration's data wait for their step and the critic has
+    /// been fitted on them, values their rows again, computes their segment advantages and
+    /// the actor's step into `step_dir` (applied by the next iteration, after its rollouts).
+    fn delayed_step(&mut self) -> Result<()> {
+        if !std::mem::take(&mut self.step_data_pending) {
+            return Ok(());
+        }
+        let algorithm = Arc::clone(&self.algorithm);
+        let Algorithm::Zoac(z) = algorithm.as_ref() else {
+            return Ok(());
+        };
+        self.revalue_advantages(z, true)?;
+        self.pending_norm = self.actor_direction(z)?;
+        self.step_pending = true;
+        Ok(())
+    }
+
+    /// Refuses `setting` on several processes: each rank values only its own workers' rows.
+    fn check_one_process(&self, setting: &'static str) -> Result<()> {
         if self.comm.size() > 1 {
             return Err(Error::invalid(
-                "advantages_after_fit",
+                setting,
                 "true",
                 "runs in one process only (each rank values only its own workers' rows)",
             ));
         }
+        Ok(())
+    }
+
+    /// `advantages_after_fit`: fits the critic on this iteration's data now, values the same
+    /// rows again with it and recomputes every segment's advantage (in the same order).
+    fn advantages_after_fit(&mut self, z: &crate::config::ZoacConfig) -> Result<()> {
+        self.check_one_process("advantages_after_fit")?;
         self.flush()?;
+        self.revalue_advantages(z, false)
+    }
+
+    /// Values `value_obs` again with the critic as it is now and recomputes every segment's
+    /// advantage into `seg_weight`, in the order of `seg_index`: of this iteration's data, or
+    /// with `previous` of the data each worker keeps aside ([`Worker::swap_previous`]).
+    fn revalue_advantages(&mut self, z: &crate::config::ZoacConfig, previous: bool) -> Result<()> {
         let Some(critic) = self.critic.as_mut() else {
             return Ok(());
         };
         critic.values(&self.value_obs, &mut self.value_out)?;
         check_finite("critic values", &self.value_out)?;
-        let od = self.normalizer.dim();
+        let gl_adv = if z.use_gae {
+            z.gamma * z.lambda
+        } else {
+            z.gamma
+        };
         self.seg_weight.clear();
         let mut first_row = 0usize;
         for w in &mut self.workers {
-            let rows = w.value_rows();
-            let values = Self::rows_of_values(&self.value_out, first_row, rows)?;
-            first_row += rows;
-            Self::td_of_worker(w, Some(values), rows, gamma)?;
-            for s in &w.segments {
-                self.seg_weight
-                    .push(segment_advantage(&w.deltas[s.start..s.end], gl_adv));
+            // The kept data are shown in place of the current ones, and put back after.
+            if previous {
+                w.swap_previous();
             }
+            let rows = w.value_rows();
+            let res = Self::rows_of_values(&self.value_out, first_row, rows)
+                .and_then(|values| Self::td_of_worker(w, Some(values), rows, z.gamma));
+            if res.is_ok() {
+                for s in &w.segments {
+                    self.seg_weight
+                        .push(segment_advantage(&w.deltas[s.start..s.end], gl_adv));
+                }
+            }
+            if previous {
+                w.swap_previous();
+            }
+            res?;
+            first_row += rows;
         }
+        let od = self.normalizer.dim();
         check_len("value rows", self.value_obs.len(), first_row * od)?;
+        check_len(
+            "segment advantages",
+            self.seg_index.len(),
+            self.seg_weight.len(),
+        )?;
         check_finite("segment advantage", &self.seg_weight)
+    }
+
+    /// The actor's step along Eq. 16 (zeroth order) into `step_dir`, from `seg_weight`
+    /// shaped as the config says. Returns the gradient's norm.
+    fn actor_direction(&mut self, z: &crate::config::ZoacConfig) -> Result<f64> {
+        let count = self.shape_weights(z.shaping, z.top_b.map(|b| (b, z.top_b_by)))?;
+        let scale = 1.0 / (count as f64 * z.sigma);
+        let grad_norm = self.accumulate_gradient(scale)?;
+        for (s, g) in self.step_dir.iter_mut().zip(&self.grad) {
+            *s = -g; // Adam descends; Eq. 16 ascends.
+        }
+        Ok(grad_norm)
     }
 
     /// Shapes `seg_weight` in place; zeroes all but the top b (by weight or by |weight|).

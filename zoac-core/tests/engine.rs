@@ -60,11 +60,21 @@ fn bit_identical_on_1_2_and_8_threads() {
         zoac_config(11),
         with_one_minibatch(zoac_config(11)),
         paired,
-        after_fit,
+        after_fit.clone(),
+        delayed(after_fit),
         es_config(11, 0.005),
     ] {
         bit_identical_for(&c);
     }
+}
+
+/// `c` with `advantages_after_fit` and `delayed_actor_step`.
+fn delayed(mut c: TrainConfig) -> TrainConfig {
+    if let Algorithm::Zoac(z) = &mut c.algorithm {
+        z.advantages_after_fit = true;
+        z.delayed_actor_step = true;
+    }
+    c
 }
 
 fn bit_identical_for(c: &TrainConfig) {
@@ -137,9 +147,16 @@ fn resumed_run_equals_uninterrupted() {
         }),
         ..es_config(5, 0.0)
     };
-    for (k, mut config) in [zoac_config(5), restarting, es_config(5, 0.005), ars]
-        .into_iter()
-        .enumerate()
+    // With `delayed_actor_step` the checkpoint holds a step the next iteration applies.
+    for (k, mut config) in [
+        zoac_config(5),
+        restarting,
+        delayed(zoac_config(5)),
+        es_config(5, 0.005),
+        ars,
+    ]
+    .into_iter()
+    .enumerate()
     {
         // Evaluated every other iteration, so the best policy and its origin carry over too.
         config.eval_every = 2;
@@ -175,6 +192,20 @@ fn resumed_run_equals_uninterrupted() {
                 .unwrap()
                 .to_string();
             assert!(e.contains("critic"), "{e}");
+        }
+        let delays = matches!(&config.algorithm, Algorithm::Zoac(z) if z.delayed_actor_step);
+        assert_eq!(ck.pending_actor_step.is_some(), delays);
+        if delays {
+            // A pending step the config does not expect is refused.
+            let mut other = ck.clone();
+            if let Algorithm::Zoac(z) = &mut other.config.algorithm {
+                z.delayed_actor_step = false;
+            }
+            let e = Trainer::resume(other, factory(), lin())
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(e.contains("delayed_actor_step"), "{e}");
         }
         // Running episodes were saved mid-way (episodes run across iteration boundaries).
         assert!(ck.workers.iter().any(|w| !w.needs_reset) || config.algorithm.name() != "zoac");
@@ -236,16 +267,17 @@ fn zoac_with_episode_long_segments_and_no_critic_is_es() {
 /// (38k steps; 15.3 when written, 21.9 after 400; steering straight to the target earns
 /// ≈ 35). Observation normalization is off: `Reach`'s constant third observation is the
 /// linear policy's bias, which normalization would zero (its std is 0).
-/// The same with `advantages_after_fit`.
+/// The same with `advantages_after_fit`, and with `delayed_actor_step` too.
 #[test]
 fn zoac_improves_the_return() {
-    for after_fit in [false, true] {
+    for (after_fit, late) in [(false, false), (true, false), (true, true)] {
         let mut c = zoac_config(3);
         c.eval_every = 0;
         c.eval_episodes = 10;
         c.obs_norm.enabled = false;
         if let Algorithm::Zoac(z) = &mut c.algorithm {
             z.advantages_after_fit = after_fit;
+            z.delayed_actor_step = late;
         }
         let mut t = Trainer::new(c, factory(), lin()).unwrap();
         let before: f64 = t.evaluate().unwrap().iter().sum::<f64>() / 10.0;
@@ -256,7 +288,7 @@ fn zoac_improves_the_return() {
         assert!(before < -40.0, "the zero policy stays put: {before}");
         assert!(
             after > 10.0,
-            "after_fit {after_fit}: before {before}, after {after}"
+            "after_fit {after_fit}, delayed {late}: before {before}, after {after}"
         );
     }
 }
@@ -317,6 +349,50 @@ fn advantages_after_fit_use_the_fitted_critic() {
         z.use_critic = false;
     }
     let e = Trainer::new(c, factory(), lin()).err().unwrap().to_string();
+    assert!(e.contains("advantages_after_fit"), "{e}");
+}
+
+/// `delayed_actor_step`: the actor's steps are `advantages_after_fit`'s, one iteration late.
+/// The first iteration leaves θ as it was; after k + 1 iterations θ is what `advantages_after_fit`
+/// gives after k while the data still agree, i.e. for k = 1 (the first iteration's rollouts use
+/// the same θ in both runs; the second's do not). Later the runs part, and the delayed one
+/// still learns (`zoac_improves_the_return`). It needs `advantages_after_fit`.
+#[test]
+fn delayed_actor_step_is_the_fitted_critics_step_one_iteration_late() {
+    let thetas = |config: TrainConfig, threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut t = Trainer::new(config, factory(), lin()).unwrap();
+            let mut out = vec![t.theta().to_vec()];
+            for _ in 0..3 {
+                t.iterate().unwrap();
+                out.push(t.theta().to_vec());
+            }
+            out
+        })
+    };
+    let mut after_fit = zoac_config(6);
+    after_fit.eval_every = 0;
+    if let Algorithm::Zoac(z) = &mut after_fit.algorithm {
+        z.advantages_after_fit = true;
+    }
+    let plain = thetas(after_fit.clone(), 1);
+    for threads in [1, 2] {
+        let late = thetas(delayed(after_fit.clone()), threads);
+        assert_eq!(late[1], late[0], "the first iteration has no step to apply");
+        assert_eq!(late[2], plain[1]);
+        assert_ne!(late[3], plain[2]);
+        assert_ne!(late[3], late[2]);
+    }
+    let mut c = zoac_config(6);
+    if let Algorithm::Zoac(z) = &mut c.algorithm {
+        z.delayed_actor_step = true;
+    }
+    let e = Trainer::new(c, factory(), lin()).err().unwrap().to_string();
+    assert!(e.contains("delayed_actor_step"), "{e}");
     assert!(e.contains("advantages_after_fit"), "{e}");
 }
 
