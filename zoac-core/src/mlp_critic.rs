@@ -822,7 +822,8 @@ fn spin_helpers<R: Send>(k: usize, done: &AtomicBool, f: impl FnOnce() -> R + Se
 
 /// Runs `f(first, part)` over `out` cut into parts of `block · stride` elements (`first`: the
 /// index of the part's first block unit, e.g. column), in parallel on the current rayon pool
-/// when there is more than one part.
+/// when there is more than one part. Every part runs; when several fail, the error is the
+/// first part's, whatever the pool and the order the parts ran in.
 fn par_blocks<A: Send>(
     out: &mut [A],
     stride: usize,
@@ -833,9 +834,18 @@ fn par_blocks<A: Send>(
     if len == 0 || len >= out.len() {
         return f(0, out);
     }
-    out.par_chunks_mut(len)
+    let first_error = out
+        .par_chunks_mut(len)
         .enumerate()
-        .try_for_each(|(b, part)| f(b * block, part))
+        .map(|(b, part)| f(b * block, part).err().map(|e| (b, e)))
+        .reduce(
+            || None,
+            |a, b| match (a, b) {
+                (Some(a), Some(b)) => Some(if a.0 <= b.0 { a } else { b }),
+                (a, b) => a.or(b),
+            },
+        );
+    first_error.map_or(Ok(()), |(_, e)| Err(e))
 }
 
 /// Forward pass over the first `n` columns of `x`; fills the hidden activations and `out`.
@@ -2530,6 +2540,37 @@ mod tests {
                         "f64, d {d}, rows {start}+{len}"
                     );
                 }
+            }
+        }
+    }
+
+    /// Of several failing parts, `par_blocks` reports the first one's error on any pool, as
+    /// it does on one thread (with `try_for_each` it was whichever failed first in time).
+    #[test]
+    fn par_blocks_reports_the_first_failing_part() {
+        for threads in [1, 2, 4] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            for _ in 0..50 {
+                let mut out = vec![0.0f32; 8 * 3];
+                let e = pool.install(|| {
+                    par_blocks(&mut out, 3, 1, |first, part| {
+                        part.fill(1.0);
+                        if first >= 5 {
+                            Err(scratch_error(first, part.len()))
+                        } else {
+                            Ok(())
+                        }
+                    })
+                });
+                assert_eq!(
+                    e.err().unwrap().to_string(),
+                    scratch_error(5, 3).to_string()
+                );
+                // Every part ran, the failing ones too.
+                assert!(out.iter().all(|&x| x == 1.0), "{threads} threads");
             }
         }
     }
