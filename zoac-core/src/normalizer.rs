@@ -136,19 +136,32 @@ impl ObsNormalizer {
     /// Freezes the statistic into a normalizer. With no samples it is the identity.
     pub fn from_stat(stat: &RunningStat, enabled: bool, clip: f64) -> Self {
         let mut n = ObsNormalizer::identity(stat.dim(), enabled, clip);
-        if stat.count > 0 {
-            n.mean.copy_from_slice(&stat.mean);
-            let c = stat.count as f64;
-            for (s, m2) in n.std.iter_mut().zip(&stat.m2) {
-                let sd = (m2 / c).max(0.0).sqrt();
-                *s = if sd.is_finite() && sd >= 1e-8 {
-                    sd
-                } else {
-                    1.0
-                };
-            }
-        }
+        n.set_from_stat(stat);
         n
+    }
+
+    /// Freezes the statistic into this normalizer, in place: the same as
+    /// [`ObsNormalizer::from_stat`] with this one's `enabled` and `clip`, without allocating
+    /// when the dimension stays the same (once per training iteration).
+    pub fn set_from_stat(&mut self, stat: &RunningStat) {
+        let d = stat.dim();
+        self.mean.clear();
+        self.std.clear();
+        if stat.count == 0 {
+            self.mean.resize(d, 0.0);
+            self.std.resize(d, 1.0);
+            return;
+        }
+        self.mean.extend_from_slice(&stat.mean);
+        let c = stat.count as f64;
+        self.std.extend(stat.m2.iter().map(|m2| {
+            let sd = (m2 / c).max(0.0).sqrt();
+            if sd.is_finite() && sd >= 1e-8 {
+                sd
+            } else {
+                1.0
+            }
+        }));
     }
 
     /// Number of coordinates.
@@ -225,6 +238,23 @@ mod tests {
         let mut out = [0.0; 2];
         n.normalize(&[1e9, -1e9], &mut out).unwrap();
         assert_eq!(out, [10.0, -10.0]);
+    }
+
+    /// `set_from_stat` gives what `from_stat` gives, in place: the trainer refreshes its
+    /// normalizer so once per iteration, and it keeps its buffers (no allocation).
+    #[test]
+    fn set_from_stat_is_from_stat_in_place() {
+        let mut stat = RunningStat::new(3);
+        let mut n = ObsNormalizer::identity(3, true, 5.0);
+        let (pm, ps) = (n.mean.as_ptr(), n.std.as_ptr());
+        n.set_from_stat(&stat);
+        assert_eq!(n, ObsNormalizer::from_stat(&stat, true, 5.0));
+        for i in 0..30 {
+            stat.push(&[i as f64, (i as f64 * 0.3).cos(), 1.0]);
+            n.set_from_stat(&stat);
+            assert_eq!(n, ObsNormalizer::from_stat(&stat, true, 5.0));
+        }
+        assert_eq!((n.mean.as_ptr(), n.std.as_ptr()), (pm, ps));
     }
 
     /// The normalizer against a two-pass mean and population standard deviation computed here,

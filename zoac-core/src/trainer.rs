@@ -1471,11 +1471,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             completed += s.completed as usize;
             ret_sum += s.ret_sum;
         }
-        self.normalizer = ObsNormalizer::from_stat(
-            &self.obs_stat,
-            self.config.obs_norm.enabled,
-            self.config.obs_norm.clip,
-        );
+        // In place (no allocation); `enabled` and `clip` are the config's since the trainer
+        // was built or resumed.
+        self.normalizer.set_from_stat(&self.obs_stat);
         // Counters far beyond any run (a hand-edited checkpoint) stop the run, not wrap around.
         self.env_steps = self
             .env_steps
