@@ -9,9 +9,8 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   step budget (the rule of scripts/summarize_table1.py), as "mean ± std (k seeds)";
 - the "At a glance" table: its ZOAC (linear) rows quote Table 1's cells of the first three tasks
   ("mean ± std (seeds 0–4)");
-- Table 1's variant rows "ZOAC (linear), n = 8, N = 10" and "ZOAC (linear), advantages after
-  the fit": seeds 0-4 and all seeds of docs/results/variants/zoac-linear-hopper-n8N10H16-seed<k>.csv
-  and zoac-linear-hopper-aaf-seed<k>.csv;
+- Table 1's variant rows (Hopper): seeds 0-4 and all seeds of
+  docs/results/variants/<stem>-seed<k>.csv for each stem in VARIANTS;
 - the held-out seeds' table (seeds 5-9 and 10-14, section "Seeds 5–9: held out"): each cell from
   docs/results/seeds5-9/ and docs/results/seeds10-14/ and, for "seeds 0–9" and "seeds 0–14", Table
   1's seeds 0-4 (on Hopper ZOAC (linear), the 64-minibatch runs of that time,
@@ -50,7 +49,9 @@ TASK_HEADER = "| method | InvertedDoublePendulum-v5 (1e6) | Hopper-v5 (2e6) | Ha
 # Table 1's variant rows (Hopper only): label, file stem under docs/results/variants/.
 VARIANTS = [("ZOAC (linear), n = 8, N = 10", "zoac-linear-hopper-n8N10H16"),
             ("ZOAC (linear), advantages after the fit", "zoac-linear-hopper-aaf"),
-            ("ZOAC (linear), n = 8, N = 10, advantages after the fit", "zoac-linear-hopper-n8N10H16-aaf")]
+            ("ZOAC (linear), n = 8, N = 10, advantages after the fit", "zoac-linear-hopper-n8N10H16-aaf"),
+            ("ZOAC (linear), n = 8, N = 10, advantages after the fit, step one iteration late",
+             "zoac-linear-hopper-n8N10H16-aafd")]
 
 
 def seed_of(path):
@@ -182,6 +183,10 @@ def check_seed_subsets(lines, root, errors):
              files(("variants", "zoac-linear-hopper-n8N10H16", range(20)))),
             ("Hopper-v5, advantages after the fit (twenty-fifth session)", 3300, "hopper",
              files(("variants", "zoac-linear-hopper-aaf", range(20)))),
+            ("Hopper-v5, n = 8, N = 10 and advantages after the fit (twenty-sixth session)", 3300, "hopper",
+             files(("variants", "zoac-linear-hopper-n8N10H16-aaf", range(20)))),
+            ("Hopper-v5, the same with the step one iteration late (twenty-ninth session)", 3300, "hopper",
+             files(("variants", "zoac-linear-hopper-n8N10H16-aafd", range(20)))),
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", files(*halfcheetah[:3])),
             ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
              files(*halfcheetah)),
