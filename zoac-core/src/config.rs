@@ -392,6 +392,16 @@ fn finite(field: &'static str, v: f64) -> Result<()> {
 }
 
 impl ZoacConfig {
+    /// The decay of the TD residuals summed into a segment's advantage (Eq. 15): `γλ` with
+    /// `use_gae`, `γ` without (the plain N-step return).
+    pub fn advantage_decay(&self) -> f64 {
+        if self.use_gae {
+            self.gamma * self.lambda
+        } else {
+            self.gamma
+        }
+    }
+
     /// Checks every field.
     ///
     /// # Errors

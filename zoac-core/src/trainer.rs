@@ -616,14 +616,9 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     /// Loss of a fit applied early by [`Trainer::flush`], reported by the next iteration as if
     /// the fit had overlapped it.
     flushed_loss: Option<f64>,
-    /// `delayed_actor_step`: the workers' previous step data ([`Worker::swap_previous`]),
-    /// `seg_index`, `seg_sign` and `value_obs` hold an iteration whose actor step has not
-    /// been computed yet (it needs the critic fitted on that iteration's data).
-    step_data_pending: bool,
-    /// `delayed_actor_step`: `step_dir` holds a step not applied yet, from a gradient of
-    /// norm `pending_norm`.
-    step_pending: bool,
-    pending_norm: f64,
+    /// `delayed_actor_step`: `step_dir` holds a step not applied yet, from a gradient of this
+    /// norm.
+    pending_step_norm: Option<f64>,
     /// The task's [`Env::fingerprint`], taken once when the trainer is built.
     fingerprint: Option<String>,
     /// The ranks of this run, and this rank's workers (ids `local`).
@@ -786,9 +781,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             value_out: Vec::new(),
             pending_fit: None,
             flushed_loss: None,
-            step_data_pending: false,
-            step_pending: false,
-            pending_norm: 0.0,
+            pending_step_norm: None,
             fingerprint,
             algorithm: Arc::new(config.algorithm.clone()),
             config,
@@ -959,8 +952,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 check_finite("checkpoint pending actor step", &p.direction)?;
                 check_finite("checkpoint pending actor step's norm", &[p.grad_norm])?;
                 t.step_dir = p.direction;
-                t.pending_norm = p.grad_norm;
-                t.step_pending = true;
+                t.pending_step_norm = Some(p.grad_norm);
             }
             (Some(_), false) => {
                 return Err(Error::CheckpointMismatch(
@@ -1017,9 +1009,9 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             wall_time_s: self.wall_time_s(),
             flushed_loss: self.flushed_loss,
             task_fingerprint: self.fingerprint.clone(),
-            pending_actor_step: self.step_pending.then(|| PendingStep {
+            pending_actor_step: self.pending_step_norm.map(|grad_norm| PendingStep {
                 direction: self.step_dir.clone(),
-                grad_norm: self.pending_norm,
+                grad_norm,
             }),
         })
     }
@@ -1610,7 +1602,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     }
 
     fn iterate_zoac(&mut self, z: &crate::config::ZoacConfig) -> Result<(f64, Option<f64>)> {
-        let delayed = z.advantages_after_fit && z.delayed_actor_step;
+        // Validated: `delayed_actor_step` implies `advantages_after_fit`.
+        let delayed = z.delayed_actor_step;
         if delayed {
             self.check_one_process("delayed_actor_step")?;
         }
@@ -1675,27 +1668,27 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         self.theta = theta;
         self.normalizer = normalizer;
         res?;
-        let critic_loss = fit?.or(self.flushed_loss.take());
-        // `delayed_actor_step`: the critic is now fitted on the previous iteration's data, so
-        // that iteration's step can be computed (unless `flush` did it) and applied.
+        let fitted_here = fit?;
+        let critic_loss = fitted_here.or(self.flushed_loss.take());
+        // `delayed_actor_step`: a fit on the previous iteration's data ran now, so that
+        // iteration's step can be computed (when the fit ran at `flush`, it was computed there),
+        // and it is applied.
         let mut grad_norm = 0.0;
         if delayed {
-            self.delayed_step()?;
-            if std::mem::take(&mut self.step_pending) {
+            if fitted_here.is_some() {
+                self.delayed_step()?;
+            }
+            if let Some(norm) = self.pending_step_norm.take() {
                 if let Some(opt) = self.actor_opt.as_mut() {
                     opt.step(&mut self.theta, &self.step_dir)?;
                 }
-                grad_norm = self.pending_norm;
+                grad_norm = norm;
             }
         }
 
         // 2–3. Critic values (before the update), segment advantages (Eq. 15), targets (Eq. 13).
         let od = self.normalizer.dim();
-        let gl_adv = if z.use_gae {
-            z.gamma * z.lambda
-        } else {
-            z.gamma
-        };
+        let gl_adv = z.advantage_decay();
         let gl_target = z.gamma * z.lambda;
         self.seg_index.clear();
         self.seg_sign.clear();
@@ -1760,10 +1753,10 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         if self.critic.is_some() {
             self.pending_fit = Some(self.iteration);
             if delayed {
+                // Kept for the step, computed after the fit on them (next iteration or `flush`).
                 for w in &mut self.workers {
                     w.swap_previous();
                 }
-                self.step_data_pending = true;
                 return Ok((grad_norm, critic_loss));
             }
             if z.advantages_after_fit {
@@ -1828,20 +1821,20 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         )
     }
 
-    /// `delayed_actor_step`: when an iteration's data wait for their step and the critic has
-    /// been fitted on them, values their rows again, computes their segment advantages and
-    /// the actor's step into `step_dir` (applied by the next iteration, after its rollouts).
+    /// `delayed_actor_step`, right after the critic's fit on the previous iteration's data
+    /// (the workers' kept step data, `seg_index`, `seg_sign` and `value_obs`): values their rows
+    /// again, computes their segment advantages and the actor's step into `step_dir`, applied
+    /// by the next iteration after its rollouts. A no-op without `delayed_actor_step`.
     fn delayed_step(&mut self) -> Result<()> {
-        if !std::mem::take(&mut self.step_data_pending) {
-            return Ok(());
-        }
         let algorithm = Arc::clone(&self.algorithm);
         let Algorithm::Zoac(z) = algorithm.as_ref() else {
             return Ok(());
         };
+        if !z.delayed_actor_step {
+            return Ok(());
+        }
         self.revalue_advantages(z, true)?;
-        self.pending_norm = self.actor_direction(z)?;
-        self.step_pending = true;
+        self.pending_step_norm = Some(self.actor_direction(z)?);
         Ok(())
     }
 
@@ -1874,11 +1867,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         };
         critic.values(&self.value_obs, &mut self.value_out)?;
         check_finite("critic values", &self.value_out)?;
-        let gl_adv = if z.use_gae {
-            z.gamma * z.lambda
-        } else {
-            z.gamma
-        };
+        let gl_adv = z.advantage_decay();
         self.seg_weight.clear();
         let mut first_row = 0usize;
         for w in &mut self.workers {
