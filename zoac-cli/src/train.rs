@@ -104,9 +104,14 @@ pub fn train(req: &TrainRequest, stop: &Arc<AtomicBool>, cluster: &Cluster) -> R
     // One directory per seed: a repeated seed would train, then find its directory taken.
     for (i, &seed) in seeds.iter().enumerate() {
         if let Some(j) = seeds[..i].iter().position(|&s| s == seed) {
+            let given = seeds
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(",");
             return Err(CliError::invalid(
                 "--seeds",
-                seed,
+                given,
                 format!("lists seed {seed} twice (entries {} and {})", j + 1, i + 1),
             ));
         }

@@ -1248,7 +1248,7 @@ fn bad_input_gives_one_clear_line() {
             "--out",
             "dup",
         ],
-        "seed 0 twice",
+        "`--seeds` = 0,1,0: lists seed 0 twice (entries 1 and 3)",
     );
     assert!(!d.join("dup").exists());
     bad(&d, &["--threads", "5000", "list"], "--threads");
