@@ -22,6 +22,8 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   the unrounded values; Fig. 5: the best and the last evaluation within 1e6 steps, the
   bracketed figures of earlier sessions' runs, whose rows are not committed, left out);
 - Fig. 6's table: the rows scripts/summarize_fig6.py makes of docs/results/fig6/, in order;
+- the README's table of the Hopper default and variants: seeds 0-4 and 0-19 of each row, from
+  the rows of the seed-subset table;
 - Tables 2 and 4: every row scripts/summarize_robustness.py makes of docs/results/robustness/
   must appear in the section "Tables 2 and 4" as it is, and that section's table must have no
   other row of a task and method; and an output whose Table 1 run has its best evaluation past
@@ -169,24 +171,37 @@ def check_held_out(lines, root, errors):
                 errors.append(f"held-out table, {name}, {t}: the document says {got!r}, the CSVs give {want!r}")
 
 
+def seed_files(root, *parts):
+    """The rows' files: (folder under docs/results/, file stem, seeds) for each part."""
+    return [os.path.join(root, sub, f"{stem}-seed{k}.csv") for sub, stem, ks in parts for k in ks]
+
+
+def hopper_settings(root, seeds=range(20)):
+    """Hopper-v5, ZOAC (linear): the default's and the four variants' rows of `seeds` (< 20),
+    as (key, files). The default's seeds come from four sets of runs."""
+    default = [("table1", "zoac-linear-hopper", range(5)), ("variants", "zoac-linear-hopper-L20", range(5, 15)),
+               ("seeds15-19", "zoac-linear-hopper", range(15, 20))]
+    default = [(sub, stem, [k for k in ks if k in seeds]) for sub, stem, ks in default]
+    return [("default", seed_files(root, *default))] + [
+        (stem, seed_files(root, ("variants", f"zoac-linear-hopper-{stem}", seeds)))
+        for stem in ("n8N10H16", "aaf", "n8N10H16-aaf", "n8N10H16-aafd")]
+
+
 def check_seed_subsets(lines, root, errors):
     def files(*parts):
-        return [os.path.join(root, sub, f"{stem}-seed{k}.csv") for sub, stem, ks in parts for k in ks]
+        return seed_files(root, *parts)
 
+    hopper = dict(hopper_settings(root))
     # The default HalfCheetah config's rows, by five seeds.
     halfcheetah = [(sub, "zoac-linear-halfcheetah", range(k, k + 5))
                    for sub, k in (("table1", 0), ("seeds5-9", 5), ("seeds10-14", 10), ("seeds15-19", 15))]
-    rows = [("Hopper-v5 (bar 3300)", 3300, "hopper",
-             files(("table1", "zoac-linear-hopper", range(5)), ("variants", "zoac-linear-hopper-L20", range(5, 15)),
-                   ("seeds15-19", "zoac-linear-hopper", range(15, 20)))),
-            ("Hopper-v5, n = 8, N = 10 (eighteenth session)", 3300, "hopper",
-             files(("variants", "zoac-linear-hopper-n8N10H16", range(20)))),
-            ("Hopper-v5, advantages after the fit (twenty-fifth session)", 3300, "hopper",
-             files(("variants", "zoac-linear-hopper-aaf", range(20)))),
+    rows = [("Hopper-v5 (bar 3300)", 3300, "hopper", hopper["default"]),
+            ("Hopper-v5, n = 8, N = 10 (eighteenth session)", 3300, "hopper", hopper["n8N10H16"]),
+            ("Hopper-v5, advantages after the fit (twenty-fifth session)", 3300, "hopper", hopper["aaf"]),
             ("Hopper-v5, n = 8, N = 10 and advantages after the fit (twenty-sixth session)", 3300, "hopper",
-             files(("variants", "zoac-linear-hopper-n8N10H16-aaf", range(20)))),
+             hopper["n8N10H16-aaf"]),
             ("Hopper-v5, the same with the step one iteration late (twenty-ninth session)", 3300, "hopper",
-             files(("variants", "zoac-linear-hopper-n8N10H16-aafd", range(20)))),
+             hopper["n8N10H16-aafd"]),
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", files(*halfcheetah[:3])),
             ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
              files(*halfcheetah)),
@@ -203,6 +218,31 @@ def check_seed_subsets(lines, root, errors):
                        f"[{r['lo']:.2f}, {r['hi']:.2f}]"]
     check_cells(lines, "| task | seeds | mean ± std | sets of 5 with mean ≥ bar | bootstrap 95 % interval of the mean "
                 "| paper (5 seeds) |", want, "How often five seeds meet the bars", errors)
+
+
+README_HOPPER = "| Hopper-v5, ZOAC (linear) | seeds 0–4 | seeds 0–19 | speed on two threads |"
+# The README table's rows: the start of the row's label, the key in hopper_settings.
+README_ROWS = [("the default (Table 3)", "default"), ("n = 8, N = 10 (", "n8N10H16"),
+               ("Table 3 with the advantages after the critic's fit", "aaf"), ("both (", "n8N10H16-aaf"),
+               ("both, each actor step applied one iteration late", "n8N10H16-aafd")]
+
+
+def check_readme(readme, root, errors):
+    """The README's table of the Hopper default and variants: each row's mean best evaluation
+    over seeds 0-4 and 0-19, from the same rows as the seed-subset table (bold marks ignored)."""
+    rows = table_after(open(readme, encoding="utf-8").read().splitlines(), README_HOPPER, "README")
+    if len(rows) != len(README_ROWS):
+        errors.append(f"README, Hopper table: {len(rows)} rows, the check knows {len(README_ROWS)}")
+    for (start, key), row in zip(README_ROWS, rows):
+        if not row[0].startswith(start):
+            errors.append(f"README, Hopper table: the row {row[0]!r} is not the expected {start!r}…")
+            continue
+        for col, seeds in ((1, range(5)), (2, range(20))):
+            want = f"{statistics.mean(bests(dict(hopper_settings(root, seeds))[key], BUDGET['hopper'])):.2f}"
+            got = row[col].replace("**", "")
+            if got != want:
+                errors.append(f"README, Hopper table, {row[0]!r}, column {col + 1}: the README says {got!r}, "
+                              f"the CSVs give {want!r}")
 
 
 def one(x):
@@ -329,12 +369,17 @@ def main():
     check_seed_subsets(lines, root, errors)
     check_figures(lines, root, errors)
     check_robustness(lines, root, errors)
+    readme = os.path.join(os.path.dirname(os.path.abspath(md)), "..", "README.md")
+    if os.path.exists(readme):
+        check_readme(readme, root, errors)
+    else:
+        print(f"{readme}: not found; the README's table is not checked", file=sys.stderr)
     for e in errors:
         print(e, file=sys.stderr)
     if errors:
         sys.exit(1)
-    print(f"{md}: Table 1, At a glance, the held-out seeds' and seed-subset tables, Tables 2/4 and Figs. 4-7 "
-          "equal what the committed data give")
+    print(f"{md}: Table 1, At a glance, the held-out seeds' and seed-subset tables, Tables 2/4 and Figs. 4-7, "
+          "and the README's Hopper table equal what the committed data give")
 
 
 if __name__ == "__main__":
