@@ -22,8 +22,8 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   the unrounded values; Fig. 5: the best and the last evaluation within 1e6 steps, the
   bracketed figures of earlier sessions' runs, whose rows are not committed, left out);
 - Fig. 6's table: the rows scripts/summarize_fig6.py makes of docs/results/fig6/, in order;
-- the README's table of the Hopper default and variants: seeds 0-4 and 0-19 of each row, from
-  the rows of the seed-subset table;
+- the README's table of the Hopper default and variants: seeds 0-4, 0-19 and 0-29 of each row,
+  from the rows of the seed-subset table;
 - Tables 2 and 4: every row scripts/summarize_robustness.py makes of docs/results/robustness/
   must appear in the section "Tables 2 and 4" as it is, and that section's table must have no
   other row of a task and method; and an output whose Table 1 run has its best evaluation past
@@ -177,8 +177,9 @@ def seed_files(root, *parts):
 
 
 def hopper_settings(root, seeds=range(20)):
-    """Hopper-v5, ZOAC (linear): the default's and the four variants' rows of `seeds` (< 20),
-    as (key, files). The default's seeds come from four sets of runs."""
+    """Hopper-v5, ZOAC (linear): the default's and the four variants' rows of `seeds`, as (key,
+    files). The default's seeds come from three sets of runs and stop at 19 (fewer files than
+    seeds asked for then); a variant's file may not exist."""
     default = [("table1", "zoac-linear-hopper", range(5)), ("variants", "zoac-linear-hopper-L20", range(5, 15)),
                ("seeds15-19", "zoac-linear-hopper", range(15, 20))]
     default = [(sub, stem, [k for k in ks if k in seeds]) for sub, stem, ks in default]
@@ -202,11 +203,17 @@ def check_seed_subsets(lines, root, errors):
              hopper["n8N10H16-aaf"]),
             ("Hopper-v5, the same with the step one iteration late (twenty-ninth session)", 3300, "hopper",
              hopper["n8N10H16-aafd"]),
+            ("Hopper-v5, n = 8, N = 10 and advantages after the fit, seeds 20–29 added (thirtieth session)", 3300,
+             "hopper", files(("variants", "zoac-linear-hopper-n8N10H16-aaf", range(30)))),
+            ("Hopper-v5, the same with the step one iteration late, seeds 20–29 added (thirtieth session)", 3300,
+             "hopper", files(("variants", "zoac-linear-hopper-n8N10H16-aafd", range(30)))),
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", files(*halfcheetah[:3])),
             ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
              files(*halfcheetah)),
             ("HalfCheetah-v5, `reward_scale` = 0.1 (twenty-seventh session)", 5100, "halfcheetah",
-             files(("variants", "zoac-linear-halfcheetah-rs01", range(20))))]
+             files(("variants", "zoac-linear-halfcheetah-rs01", range(20)))),
+            ("HalfCheetah-v5, `reward_scale` = 0.1, seeds 20–29 added (thirtieth session)", 5100, "halfcheetah",
+             files(("variants", "zoac-linear-halfcheetah-rs01", range(30))))]
     def thousands(x):
         return f"{x:,}".replace(",", " ")
 
@@ -220,7 +227,7 @@ def check_seed_subsets(lines, root, errors):
                 "| paper (5 seeds) |", want, "How often five seeds meet the bars", errors)
 
 
-README_HOPPER = "| Hopper-v5, ZOAC (linear) | seeds 0–4 | seeds 0–19 | speed on two threads |"
+README_HOPPER = "| Hopper-v5, ZOAC (linear) | seeds 0–4 | seeds 0–19 | seeds 0–29 | speed on two threads |"
 # The README table's rows: the start of the row's label, the key in hopper_settings.
 README_ROWS = [("the default (Table 3)", "default"), ("n = 8, N = 10 (", "n8N10H16"),
                ("Table 3 with the advantages after the critic's fit", "aaf"), ("both (", "n8N10H16-aaf"),
@@ -229,7 +236,8 @@ README_ROWS = [("the default (Table 3)", "default"), ("n = 8, N = 10 (", "n8N10H
 
 def check_readme(readme, root, errors):
     """The README's table of the Hopper default and variants: each row's mean best evaluation
-    over seeds 0-4 and 0-19, from the same rows as the seed-subset table (bold marks ignored)."""
+    over seeds 0-4, 0-19 and 0-29 ("not run" where a seed has no rows), from the same rows as
+    the seed-subset table (bold marks ignored)."""
     rows = table_after(open(readme, encoding="utf-8").read().splitlines(), README_HOPPER, "README")
     if len(rows) != len(README_ROWS):
         errors.append(f"README, Hopper table: {len(rows)} rows, the check knows {len(README_ROWS)}")
@@ -237,8 +245,12 @@ def check_readme(readme, root, errors):
         if not row[0].startswith(start):
             errors.append(f"README, Hopper table: the row {row[0]!r} is not the expected {start!r}…")
             continue
-        for col, seeds in ((1, range(5)), (2, range(20))):
-            want = f"{statistics.mean(bests(dict(hopper_settings(root, seeds))[key], BUDGET['hopper'])):.2f}"
+        for col, seeds in ((1, range(5)), (2, range(20)), (3, range(30))):
+            files = dict(hopper_settings(root, seeds))[key]
+            if len(files) == len(seeds) and all(map(os.path.exists, files)):
+                want = f"{statistics.mean(bests(files, BUDGET['hopper'])):.2f}"
+            else:
+                want = "not run"
             got = row[col].replace("**", "")
             if got != want:
                 errors.append(f"README, Hopper table, {row[0]!r}, column {col + 1}: the README says {got!r}, "
