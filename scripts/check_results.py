@@ -189,10 +189,8 @@ def hopper_settings(root, seeds=range(20)):
 
 
 def check_seed_subsets(lines, root, errors):
-    def files(*parts):
-        return seed_files(root, *parts)
-
     hopper = dict(hopper_settings(root))
+    hopper30 = dict(hopper_settings(root, range(30)))
     # The default HalfCheetah config's rows, by five seeds.
     halfcheetah = [(sub, "zoac-linear-halfcheetah", range(k, k + 5))
                    for sub, k in (("table1", 0), ("seeds5-9", 5), ("seeds10-14", 10), ("seeds15-19", 15))]
@@ -204,16 +202,16 @@ def check_seed_subsets(lines, root, errors):
             ("Hopper-v5, the same with the step one iteration late (twenty-ninth session)", 3300, "hopper",
              hopper["n8N10H16-aafd"]),
             ("Hopper-v5, n = 8, N = 10 and advantages after the fit, seeds 20–29 added (thirtieth session)", 3300,
-             "hopper", files(("variants", "zoac-linear-hopper-n8N10H16-aaf", range(30)))),
+             "hopper", hopper30["n8N10H16-aaf"]),
             ("Hopper-v5, the same with the step one iteration late, seeds 20–29 added (thirtieth session)", 3300,
-             "hopper", files(("variants", "zoac-linear-hopper-n8N10H16-aafd", range(30)))),
-            ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", files(*halfcheetah[:3])),
+             "hopper", hopper30["n8N10H16-aafd"]),
+            ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", seed_files(root, *halfcheetah[:3])),
             ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
-             files(*halfcheetah)),
+             seed_files(root, *halfcheetah)),
             ("HalfCheetah-v5, `reward_scale` = 0.1 (twenty-seventh session)", 5100, "halfcheetah",
-             files(("variants", "zoac-linear-halfcheetah-rs01", range(20)))),
+             seed_files(root, ("variants", "zoac-linear-halfcheetah-rs01", range(20)))),
             ("HalfCheetah-v5, `reward_scale` = 0.1, seeds 20–29 added (thirtieth session)", 5100, "halfcheetah",
-             files(("variants", "zoac-linear-halfcheetah-rs01", range(30))))]
+             seed_files(root, ("variants", "zoac-linear-halfcheetah-rs01", range(30))))]
     def thousands(x):
         return f"{x:,}".replace(",", " ")
 
