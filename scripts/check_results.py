@@ -178,10 +178,10 @@ def seed_files(root, *parts):
 
 def hopper_settings(root, seeds=range(20)):
     """Hopper-v5, ZOAC (linear): the default's and the four variants' rows of `seeds`, as (key,
-    files). The default's seeds come from three sets of runs and stop at 19 (fewer files than
+    files). The default's seeds come from four sets of runs and stop at 29 (fewer files than
     seeds asked for then); a variant's file may not exist."""
     default = [("table1", "zoac-linear-hopper", range(5)), ("variants", "zoac-linear-hopper-L20", range(5, 15)),
-               ("seeds15-19", "zoac-linear-hopper", range(15, 20))]
+               ("seeds15-19", "zoac-linear-hopper", range(15, 20)), ("seeds20-29", "zoac-linear-hopper", range(20, 30))]
     default = [(sub, stem, [k for k in ks if k in seeds]) for sub, stem, ks in default]
     return [("default", seed_files(root, *default))] + [
         (stem, seed_files(root, ("variants", f"zoac-linear-hopper-{stem}", seeds)))
@@ -195,6 +195,7 @@ def check_seed_subsets(lines, root, errors):
     halfcheetah = [(sub, "zoac-linear-halfcheetah", range(k, k + 5))
                    for sub, k in (("table1", 0), ("seeds5-9", 5), ("seeds10-14", 10), ("seeds15-19", 15))]
     rows = [("Hopper-v5 (bar 3300)", 3300, "hopper", hopper["default"]),
+            ("Hopper-v5, seeds 20–29 added (thirty-first session)", 3300, "hopper", hopper30["default"]),
             ("Hopper-v5, n = 8, N = 10 (eighteenth session)", 3300, "hopper", hopper["n8N10H16"]),
             ("Hopper-v5, advantages after the fit (twenty-fifth session)", 3300, "hopper", hopper["aaf"]),
             ("Hopper-v5, n = 8, N = 10 and advantages after the fit (twenty-sixth session)", 3300, "hopper",
