@@ -209,6 +209,8 @@ def check_seed_subsets(lines, root, errors):
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", seed_files(root, *halfcheetah[:3])),
             ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
              seed_files(root, *halfcheetah)),
+            ("HalfCheetah-v5, seeds 20–29 added (thirty-first session)", 5100, "halfcheetah",
+             seed_files(root, *halfcheetah, ("seeds20-29", "zoac-linear-halfcheetah", range(20, 30)))),
             ("HalfCheetah-v5, `reward_scale` = 0.1 (twenty-seventh session)", 5100, "halfcheetah",
              seed_files(root, ("variants", "zoac-linear-halfcheetah-rs01", range(20)))),
             ("HalfCheetah-v5, `reward_scale` = 0.1, seeds 20–29 added (thirtieth session)", 5100, "halfcheetah",
