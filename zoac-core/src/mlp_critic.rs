@@ -145,7 +145,7 @@ pub(crate) const TANH_POLY: [f32; 7] = [
 #[allow(private_interfaces)]
 mod sealed {
     use crate::optim::AdamKernel;
-    use crate::simd::AdamStep;
+    use crate::simd::{AdamStep, TransposeRows};
 
     /// Only `f32` and `f64`.
     pub trait Sealed: Sized {
@@ -184,6 +184,22 @@ mod sealed {
             _mo: &mut [Self],
             _vo: &mut [Self],
             _wt: &mut [Self],
+        ) -> Option<bool> {
+            None
+        }
+
+        /// [`crate::simd::grad_adam_cols_f32`] with the step's constants `k`; `None` (nothing
+        /// done) where it cannot run.
+        #[allow(clippy::too_many_arguments)]
+        fn grad_adam_cols_kernel(
+            _k: &AdamKernel<Self>,
+            _dims: (usize, usize, usize),
+            _delta: &[Self],
+            _acts: &[Self],
+            _p: &mut [Self],
+            _mo: &mut [Self],
+            _vo: &mut [Self],
+            _rows: &mut TransposeRows<'_, Self>,
         ) -> Option<bool> {
             None
         }
@@ -255,6 +271,20 @@ mod sealed {
             wt: &mut [f32],
         ) -> Option<bool> {
             crate::simd::grad_adam_f32(&AdamStep::of(k), dims, delta, acts, p, mo, vo, wt)
+        }
+
+        #[allow(clippy::too_many_arguments)]
+        fn grad_adam_cols_kernel(
+            k: &AdamKernel<f32>,
+            dims: (usize, usize, usize),
+            delta: &[f32],
+            acts: &[f32],
+            p: &mut [f32],
+            mo: &mut [f32],
+            vo: &mut [f32],
+            rows: &mut TransposeRows<'_, f32>,
+        ) -> Option<bool> {
+            crate::simd::grad_adam_cols_f32(&AdamStep::of(k), dims, delta, acts, p, mo, vo, rows)
         }
 
         #[allow(clippy::too_many_arguments)]
@@ -492,6 +522,11 @@ struct Scratch<T> {
     wt: Vec<T>,
     /// The weight matrices kept transposed in `wt`: (offset, rows, columns).
     mats: Vec<(usize, usize, usize)>,
+    /// For the two-phase step only (empty otherwise): every hidden layer's `δ`, `fan_out × cap`
+    /// each, the output's `(V − Ĝ) / n` and the residuals `V − Ĝ`, `cap` each.
+    deltas: Vec<Vec<T>>,
+    dv: Vec<T>,
+    resid: Vec<f64>,
 }
 
 // Tests compare the SIMD fit path with the portable one on the same machine.
@@ -540,6 +575,9 @@ impl<T> Default for Scratch<T> {
             row_blocks: Vec::new(),
             wt: Vec::new(),
             mats: Vec::new(),
+            deltas: Vec::new(),
+            dv: Vec::new(),
+            resid: Vec::new(),
         }
     }
 }
@@ -593,6 +631,47 @@ impl<T: CriticScalar> Scratch<T> {
                 .collect();
         }
     }
+}
+
+impl<T: CriticScalar> Scratch<T> {
+    /// Makes room for the two-phase step's buffers (after [`Scratch::ensure`]).
+    fn ensure_parts(&mut self, layers: &[Layer]) {
+        let hidden = layers.len().saturating_sub(1);
+        let cap = self.cap;
+        if self.deltas.len() != hidden || self.dv.len() < cap {
+            self.deltas.resize_with(hidden, Vec::new);
+            for (d, l) in self.deltas.iter_mut().zip(layers) {
+                d.resize(l.fan_out * cap, T::zero());
+            }
+            self.dv.resize(cap, T::zero());
+            self.resid.resize(cap, 0.0);
+        }
+    }
+}
+
+/// Loads the rows `idx` of `obs` and `targets` into the minibatch buffers `x` (`d × n`,
+/// converted) and `tb`.
+fn load_batch<T: CriticScalar>(
+    x: &mut [T],
+    tb: &mut [f64],
+    obs: &[f64],
+    targets: &[f64],
+    idx: &[usize],
+    d: usize,
+) -> Result<()> {
+    let n = idx.len();
+    let xs = sub_mut(x, 0, d * n)?;
+    let ts = sub_mut(tb, 0, n)?;
+    for ((col, t), &i) in xs.chunks_exact_mut(d).zip(ts.iter_mut()).zip(idx) {
+        let row = sub(obs, i * d, d)?;
+        for (c, &o) in col.iter_mut().zip(row) {
+            *c = T::of_f64(o);
+        }
+        *t = *targets
+            .get(i)
+            .ok_or_else(|| scratch_error(i + 1, targets.len()))?;
+    }
+    Ok(())
 }
 
 /// The error for a broken internal size invariant (not reachable through the public API).
@@ -788,7 +867,8 @@ fn fit_lanes(batch: usize) -> usize {
 /// Runs `f` while `lanes − 1` other threads of the current rayon pool spin, taking pool work with `rayon::yield_now`, until `f` returns.
 ///
 /// The fit and the values pass split every phase (a product, an element-wise pass) over the
-/// pool with `par_blocks`, with short serial stretches between phases. An idle rayon thread
+/// pool with `par_blocks`, with short serial stretches between phases (the fit with the SIMD
+/// kernels in two phases per minibatch instead, [`MlpCritic::minibatch_step_parts`]). An idle rayon thread
 /// falls asleep within ≈ 20 µs here and takes ≈ 50 µs to wake, so without this the second half
 /// of most phases started late or ran on the calling thread (measured: a 2-thread fit only
 /// 1.1–1.4× faster). The spinning threads burn their cores for the duration of `f`, which is
@@ -1096,6 +1176,382 @@ fn backward<T: CriticScalar>(
     Ok(())
 }
 
+/// Hidden layers the two-phase parallel step ([`MlpCritic::minibatch_step_parts`]) takes;
+/// deeper critics split every product over the pool instead ([`forward`], [`backward`]).
+const PARTS_MAX_HIDDEN: usize = 4;
+/// Pieces of the parameter vector in that step: every layer's `W` and `b`.
+const PARTS_MAX_PIECES: usize = 2 * (PARTS_MAX_HIDDEN + 1);
+
+/// A contiguous piece of the parameter vector (a layer's `W`, column-major, or its `b`) cut
+/// into blocks of units (columns of `W`, entries of `b`) for the parts of the update phase.
+#[derive(Clone, Copy, Debug, Default)]
+struct Piece {
+    /// Offset in the parameter vector.
+    start: usize,
+    /// Elements per unit (a column of `W` has `fan_out`; an entry of `b` one).
+    unit: usize,
+    /// Units in the piece.
+    count: usize,
+    /// Units per part; ignored with `owner`.
+    block: usize,
+    /// The one part that takes the whole piece (a `W` whose columns cannot be split without a
+    /// product falling to the thin-product loop, see [`split_block`]).
+    owner: Option<usize>,
+}
+
+impl Piece {
+    /// `(first unit, units)` of part `q`.
+    fn part(&self, q: usize) -> (usize, usize) {
+        match self.owner {
+            Some(o) if o == q => (0, self.count),
+            Some(_) => (self.count, 0),
+            None => {
+                let first = q.saturating_mul(self.block).min(self.count);
+                (first, self.block.min(self.count - first))
+            }
+        }
+    }
+}
+
+/// The pieces of `layers` for `parts` parts, in parameter order.
+fn plan_pieces(layers: &[Layer], parts: usize) -> [Piece; PARTS_MAX_PIECES] {
+    let mut pieces = [Piece::default(); PARTS_MAX_PIECES];
+    let last = layers.len().saturating_sub(1);
+    for (l, (layer, pair)) in layers.iter().zip(pieces.chunks_exact_mut(2)).enumerate() {
+        let (fi, fo) = (layer.fan_in, layer.fan_out);
+        let cols = split_block(fi, parts);
+        // A hidden layer's `W` columns are products `δ Aᵀ` of `cols` columns: unsplittable
+        // ones go whole to the last part (the first part has the output layer's bias).
+        let owner = (l < last && cols >= fi).then_some(parts - 1);
+        pair[0] = Piece {
+            start: layer.w,
+            unit: fo,
+            count: fi,
+            block: cols,
+            owner,
+        };
+        pair[1] = Piece {
+            start: layer.w + layer.w_len(),
+            unit: 1,
+            count: fo,
+            block: split_block(fo, parts),
+            owner: (fo == 1).then_some(0),
+        };
+    }
+    pieces
+}
+
+/// Per part, per piece: the part's elements of that piece.
+type PieceSlots<'a, T> = [[Option<&'a mut [T]>; PARTS_MAX_PIECES]; MAX_LANES];
+
+/// Cuts `v` (laid out as the parameters) into every part's elements of every piece.
+fn cut_pieces<'a, T>(
+    mut v: &'a mut [T],
+    pieces: &[Piece],
+    parts: usize,
+) -> Result<PieceSlots<'a, T>> {
+    let mut out: PieceSlots<'a, T> = std::array::from_fn(|_| std::array::from_fn(|_| None));
+    let mut at = 0usize;
+    for (k, piece) in pieces.iter().enumerate() {
+        for q in 0..parts.min(MAX_LANES) {
+            let (first, units) = piece.part(q);
+            if units == 0 {
+                continue;
+            }
+            let from = piece.start + first * piece.unit;
+            let skip = from
+                .checked_sub(at)
+                .ok_or_else(|| scratch_error(at, from))?;
+            let len = units * piece.unit;
+            let rest = std::mem::take(&mut v);
+            if rest.len() < skip + len {
+                return Err(scratch_error(at + skip + len, at + rest.len()));
+            }
+            let (mine, tail) = rest[skip..].split_at_mut(len);
+            v = tail;
+            at = from + len;
+            if let Some(slot) = out.get_mut(q).and_then(|s| s.get_mut(k)) {
+                *slot = Some(mine);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Per part, per hidden layer: the part's columns of that layer's buffer.
+type LayerSlots<'a, T> = [[Option<&'a mut [T]>; PARTS_MAX_HIDDEN]; MAX_LANES];
+
+/// Cuts the first `n` columns of every buffer in `bufs` (column-major, `rows(l)` rows) into
+/// blocks of `cb` columns, one per part.
+fn cut_columns<'a, T>(
+    bufs: &'a mut [Vec<T>],
+    rows: impl Fn(usize) -> usize,
+    n: usize,
+    cb: usize,
+) -> Result<LayerSlots<'a, T>> {
+    let mut out: LayerSlots<'a, T> = std::array::from_fn(|_| std::array::from_fn(|_| None));
+    for (l, buf) in bufs.iter_mut().enumerate().take(PARTS_MAX_HIDDEN) {
+        let r = rows(l);
+        let used = sub_mut(buf, 0, r * n)?;
+        for (q, chunk) in used.chunks_mut((r * cb).max(1)).enumerate().take(MAX_LANES) {
+            if let Some(slot) = out.get_mut(q).and_then(|s| s.get_mut(l)) {
+                *slot = Some(chunk);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Runs `f` on every part's job in parallel on the current pool; `Ok(all true)` or the
+/// first part's error, whatever the order the parts ran in.
+fn run_parts<J: Send>(
+    jobs: &mut [Option<J>],
+    f: impl Fn(J) -> Result<bool> + Sync,
+) -> Result<bool> {
+    jobs.par_iter_mut()
+        .enumerate()
+        .map(|(q, job)| match job.take() {
+            Some(j) => f(j).map_err(|e| (q, e)),
+            None => Ok(true),
+        })
+        .reduce(
+            || Ok(true),
+            |a, b| match (a, b) {
+                (Ok(x), Ok(y)) => Ok(x && y),
+                (Err(a), Err(b)) => Err(if a.0 <= b.0 { a } else { b }),
+                (Err(e), Ok(_)) | (Ok(_), Err(e)) => Err(e),
+            },
+        )
+        .map_err(|(_, e)| e)
+}
+
+/// One part of the first phase: its sample columns `c0 .. c0 + nb` of every buffer.
+struct ColumnsPart<'a, T> {
+    c0: usize,
+    nb: usize,
+    acts: [Option<&'a mut [T]>; PARTS_MAX_HIDDEN],
+    deltas: [Option<&'a mut [T]>; PARTS_MAX_HIDDEN],
+    out: &'a mut [T],
+    dv: &'a mut [T],
+    resid: &'a mut [f64],
+}
+
+fn slot<'s, T>(slots: &'s mut [Option<&mut [T]>], l: usize) -> Result<&'s mut [T]> {
+    slots
+        .get_mut(l)
+        .and_then(|s| s.as_deref_mut())
+        .ok_or_else(|| scratch_error(l + 1, l))
+}
+
+/// The first phase for one part's samples: the forward pass, the residuals `V − Ĝ` (`dv`:
+/// `(V − Ĝ) / n`) and every hidden layer's `δ`, all per sample, with the weights before the
+/// step (`wt`: their `Wᵀ` copies, when kept). Each element is computed as [`forward`] and
+/// [`backward`] compute it.
+#[allow(clippy::too_many_arguments)] // the layers, the weights and the batch
+fn columns_phase<T: CriticScalar>(
+    layers: &[Layer],
+    params: &[T],
+    wt: Option<&[T]>,
+    x: &[T],
+    targets: &[f64],
+    inv_n: f64,
+    mut job: ColumnsPart<'_, T>,
+) -> Result<bool> {
+    let Some((last, hidden)) = layers.split_last() else {
+        return Err(scratch_error(1, 0));
+    };
+    let (c0, nb) = (job.c0, job.nb);
+    for (l, layer) in hidden.iter().enumerate() {
+        let (fi, fo) = (layer.fan_in, layer.fan_out);
+        let (done, rest) = job.acts.split_at_mut(l);
+        let a_in: &[T] = match l {
+            0 => sub(x, c0 * fi, nb * fi)?,
+            _ => slot(done, l - 1)?,
+        };
+        let a_out = slot(rest, 0)?;
+        let w = sub(params, layer.w, layer.w_len())?;
+        let b = sub(params, layer.w + layer.w_len(), fo)?;
+        matmul(a_out, Op::col_major(w, fo, fi), Op::col_major(a_in, fi, nb))?;
+        if !T::bias_tanh_kernel(a_out, b) {
+            for col in a_out.chunks_exact_mut(fo) {
+                for (z, &bi) in col.iter_mut().zip(b) {
+                    *z = (*z + bi).tanh_act();
+                }
+            }
+        }
+    }
+    let fi = last.fan_in;
+    let top = hidden
+        .len()
+        .checked_sub(1)
+        .ok_or_else(|| scratch_error(1, 0))?;
+    let w = sub(params, last.w, fi)?;
+    let b = *params
+        .get(last.w + fi)
+        .ok_or_else(|| scratch_error(last.w + fi + 1, params.len()))?;
+    {
+        let a_top = slot(&mut job.acts, top)?;
+        for (((o, col), (dv, r)), &t) in job
+            .out
+            .iter_mut()
+            .zip(a_top.chunks_exact(fi))
+            .zip(job.dv.iter_mut().zip(job.resid.iter_mut()))
+            .zip(sub(targets, c0, nb)?)
+        {
+            *o = dot(w, col) + b;
+            *r = o.as_f64() - t;
+            *dv = T::of_f64(*r * inv_n);
+        }
+        // δ of the last hidden layer: w dV ⊙ (1 − a²).
+        let d_top = slot(&mut job.deltas, top)?;
+        for ((dcol, acol), &d) in d_top
+            .chunks_exact_mut(fi)
+            .zip(a_top.chunks_exact(fi))
+            .zip(job.dv.iter())
+        {
+            for ((o, &a), &wi) in dcol.iter_mut().zip(acol).zip(w) {
+                *o = wi * d * (T::one() - a * a);
+            }
+        }
+    }
+    // δ of the layers below: Wᵀ δ ⊙ (1 − a²).
+    for l in (1..hidden.len()).rev() {
+        let layer = hidden
+            .get(l)
+            .ok_or_else(|| scratch_error(l + 1, hidden.len()))?;
+        let (fi, fo) = (layer.fan_in, layer.fan_out);
+        let wt_op = match wt {
+            Some(wt) => Op::col_major(sub(wt, layer.w, layer.w_len())?, fi, fo),
+            None => Op::col_major(sub(params, layer.w, layer.w_len())?, fo, fi).t(),
+        };
+        let (below, above) = job.deltas.split_at_mut(l);
+        let d_in = slot(above, 0)?;
+        let d_out = slot(below, l - 1)?;
+        matmul(d_out, wt_op, Op::col_major(d_in, fo, nb))?;
+        let a = slot(&mut job.acts, l - 1)?;
+        for (o, &a) in d_out.iter_mut().zip(a.iter()) {
+            *o *= T::one() - a * a;
+        }
+    }
+    Ok(true)
+}
+
+/// One part of the second phase: its elements of every piece of the parameters, Adam's
+/// moments and the gradient, and its rows of the kept transposes.
+struct PiecesPart<'a, T> {
+    p: [Option<&'a mut [T]>; PARTS_MAX_PIECES],
+    m: [Option<&'a mut [T]>; PARTS_MAX_PIECES],
+    v: [Option<&'a mut [T]>; PARTS_MAX_PIECES],
+    g: [Option<&'a mut [T]>; PARTS_MAX_PIECES],
+    rows: [Option<crate::simd::TransposeRows<'a, T>>; PARTS_MAX_HIDDEN],
+    q: usize,
+}
+
+/// Piece `k` of a part's slots, taken out.
+fn take_piece<'a, T>(slots: &mut [Option<&'a mut [T]>], k: usize) -> Result<&'a mut [T]> {
+    slots
+        .get_mut(k)
+        .and_then(Option::take)
+        .ok_or_else(|| scratch_error(k + 1, k))
+}
+
+/// What the second phase reads: the batch's inputs, activations, deltas and residuals.
+struct Batch<'a, T> {
+    x: &'a [T],
+    acts: &'a [Vec<T>],
+    deltas: &'a [Vec<T>],
+    dv: &'a [T],
+    n: usize,
+}
+
+/// The second phase for one part: the gradient of its parameter elements (each summed over
+/// the samples in order, as [`backward`] sums it) and their Adam step; a layer kept
+/// transposed takes the fused kernel on its columns. Returns whether every new parameter is
+/// finite.
+fn pieces_phase<T: CriticScalar>(
+    layers: &[Layer],
+    pieces: &[Piece],
+    consts: &crate::optim::AdamKernel<T>,
+    batch: &Batch<'_, T>,
+    mut job: PiecesPart<'_, T>,
+) -> Result<bool> {
+    let n = batch.n;
+    let last = layers.len().saturating_sub(1);
+    let mut finite = true;
+    for (l, layer) in layers.iter().enumerate() {
+        let (fi, fo) = (layer.fan_in, layer.fan_out);
+        let a_in: &[T] = match l {
+            0 => sub(batch.x, 0, fi * n)?,
+            _ => sub(
+                batch.acts.get(l - 1).ok_or_else(|| scratch_error(l, 0))?,
+                0,
+                fi * n,
+            )?,
+        };
+        let d: &[T] = if l == last {
+            sub(batch.dv, 0, n)?
+        } else {
+            sub(
+                batch.deltas.get(l).ok_or_else(|| scratch_error(l + 1, 0))?,
+                0,
+                fo * n,
+            )?
+        };
+        for k in [2 * l, 2 * l + 1] {
+            let piece = pieces
+                .get(k)
+                .ok_or_else(|| scratch_error(k + 1, pieces.len()))?;
+            let (first, units) = piece.part(job.q);
+            if units == 0 {
+                continue;
+            }
+            let (p, m, v, g) = (
+                take_piece(&mut job.p, k)?,
+                take_piece(&mut job.m, k)?,
+                take_piece(&mut job.v, k)?,
+                take_piece(&mut job.g, k)?,
+            );
+            if k == 2 * l {
+                if let Some(rows) = job.rows.get_mut(l).and_then(Option::as_mut) {
+                    // Kept transposed: the fused product + step (+ transpose) on these columns.
+                    finite &= T::grad_adam_cols_kernel(consts, (fo, fi, n), d, a_in, p, m, v, rows)
+                        .ok_or_else(|| scratch_error(units, n))?;
+                    continue;
+                }
+                if l == last {
+                    // ∂w_i = Σ_j dV_j a_ij.
+                    g.iter_mut().for_each(|x| *x = T::zero());
+                    for (&dj, col) in d.iter().zip(a_in.chunks_exact(fi)) {
+                        for (x, &a) in g.iter_mut().zip(col.iter().skip(first)) {
+                            *x += dj * a;
+                        }
+                    }
+                } else {
+                    // ∂W = δ Aᵀ on columns `first ..`.
+                    let at = Op {
+                        data: a_in.get(first..).unwrap_or(&[]),
+                        rows: n,
+                        cols: units,
+                        rs: fi,
+                        cs: 1,
+                    };
+                    matmul(g, Op::col_major(d, fo, n), at)?;
+                }
+            } else {
+                g.iter_mut().for_each(|x| *x = T::zero());
+                for col in d.chunks_exact(fo) {
+                    for (x, &di) in g.iter_mut().zip(col.iter().skip(first)) {
+                        *x += di;
+                    }
+                }
+            }
+            finite &= T::adam_fused(consts, p, g, m, v, 0, &[], &mut [])
+                .ok_or_else(|| scratch_error(units, n))?;
+        }
+    }
+    Ok(finite)
+}
+
 /// An Adam step taken inside [`backward`] on the weights of the hidden layer at `offset`, which
 /// consumes that layer's weight gradient as it is computed ([`crate::simd::grad_adam_f32`]).
 struct FusedStep<'a, T> {
@@ -1321,17 +1777,8 @@ impl<T: CriticScalar> MlpCritic<T> {
             mats,
             ..
         } = &mut self.scratch;
-        let xs = sub_mut(x, 0, d * n)?;
-        let ts = sub_mut(tb, 0, n)?;
-        for ((col, t), &i) in xs.chunks_exact_mut(d).zip(ts.iter_mut()).zip(idx) {
-            let row = sub(obs, i * d, d)?;
-            for (c, &o) in col.iter_mut().zip(row) {
-                *c = T::of_f64(o);
-            }
-            *t = *targets
-                .get(i)
-                .ok_or_else(|| scratch_error(i + 1, targets.len()))?;
-        }
+        load_batch(x, tb, obs, targets, idx, d)?;
+        let ts = sub(tb, 0, n)?;
         forward(&self.layers, &self.params, x, acts, out, n, lanes)?;
         let inv_n = 1.0 / n as f64;
         let mut loss = 0.0;
@@ -1424,6 +1871,166 @@ impl<T: CriticScalar> MlpCritic<T> {
             )
             .ok_or_else(|| scratch_error(hi, len))?;
         }
+        Ok((loss, Some(finite)))
+    }
+
+    /// [`MlpCritic::minibatch_grad`] with the Adam step, on `parts` threads of the pool in two
+    /// phases instead of one parallel pass per product: first every part takes its block of
+    /// samples through the forward pass and back to every hidden layer's `δ` (all per sample),
+    /// then every part takes its blocks of every layer's parameters (`pieces`), sums their
+    /// gradient over all samples in order and steps them, a layer kept transposed (`use_wt`)
+    /// with the fused kernel on its columns. Two joins per minibatch, and the SIMD kernels of
+    /// the one-thread step in each part. Every element gets the same arithmetic as on one
+    /// thread, so the results are bit-identical (tested on several pools).
+    fn minibatch_step_parts(
+        &mut self,
+        obs: &[f64],
+        targets: &[f64],
+        idx: &[usize],
+        parts: usize,
+        use_wt: bool,
+        pieces: &[Piece],
+    ) -> Result<(f64, Option<bool>)> {
+        let n = idx.len();
+        let MlpCritic {
+            obs_dim,
+            params,
+            adam,
+            layers,
+            scratch,
+            ..
+        } = self;
+        let Scratch {
+            x,
+            acts,
+            out,
+            targets: tb,
+            grad,
+            wt,
+            mats,
+            deltas,
+            dv,
+            resid,
+            ..
+        } = scratch;
+        load_batch(x, tb, obs, targets, idx, *obs_dim)?;
+        let inv_n = 1.0 / n as f64;
+        let cb = split_block(n, parts);
+        let rows_of = |l: usize| layers.get(l).map_or(0, |layer| layer.fan_out);
+        {
+            let wt_view = use_wt.then(|| wt.get(WT_PAD..).unwrap_or(&[]));
+            let mut a_slots = cut_columns(acts, rows_of, n, cb)?;
+            let mut d_slots = cut_columns(deltas, rows_of, n, cb)?;
+            let mut jobs: [Option<ColumnsPart<'_, T>>; MAX_LANES] = std::array::from_fn(|_| None);
+            let cols = sub_mut(out, 0, n)?
+                .chunks_mut(cb)
+                .zip(sub_mut(dv, 0, n)?.chunks_mut(cb))
+                .zip(sub_mut(resid, 0, n)?.chunks_mut(cb));
+            for (q, ((o, d), r)) in cols.enumerate().take(MAX_LANES) {
+                if let (Some(job), Some(a), Some(ds)) =
+                    (jobs.get_mut(q), a_slots.get_mut(q), d_slots.get_mut(q))
+                {
+                    *job = Some(ColumnsPart {
+                        c0: q * cb,
+                        nb: o.len(),
+                        acts: std::mem::take(a),
+                        deltas: std::mem::take(ds),
+                        out: o,
+                        dv: d,
+                        resid: r,
+                    });
+                }
+            }
+            let (layers, params, x, tb) = (&layers[..], &params[..], &x[..], &tb[..]);
+            let used = parts.min(MAX_LANES);
+            run_parts(jobs.get_mut(..used).unwrap_or(&mut []), |job| {
+                columns_phase(layers, params, wt_view, x, tb, inv_n, job)
+            })?;
+        }
+        let mut loss = 0.0;
+        for &r in sub(resid, 0, n)? {
+            loss += 0.5 * r * r;
+        }
+        let loss = loss * inv_n;
+        if !loss.is_finite() {
+            return Err(Error::NonFinite {
+                what: "critic loss",
+                index: 0,
+                value: loss,
+            });
+        }
+        let (consts, m, v) = adam.begin_external(params, grad)?;
+        let mut ps = cut_pieces(params, pieces, parts)?;
+        let mut ms = cut_pieces(m, pieces, parts)?;
+        let mut vs = cut_pieces(v, pieces, parts)?;
+        let mut gs = cut_pieces(grad, pieces, parts)?;
+        let mut rows: [[Option<crate::simd::TransposeRows<'_, T>>; PARTS_MAX_HIDDEN]; MAX_LANES] =
+            std::array::from_fn(|_| std::array::from_fn(|_| None));
+        if use_wt {
+            let mut rest = wt.get_mut(WT_PAD..).unwrap_or(&mut []);
+            let mut at = 0usize;
+            for &(offset, fo, fi) in mats.iter() {
+                let l = layers
+                    .iter()
+                    .position(|layer| layer.w == offset)
+                    .ok_or_else(|| scratch_error(offset, 0))?;
+                let skip = offset
+                    .checked_sub(at)
+                    .ok_or_else(|| scratch_error(at, offset))?;
+                let whole = std::mem::take(&mut rest);
+                if whole.len() < skip + fo * fi {
+                    return Err(scratch_error(at + skip + fo * fi, at + whole.len()));
+                }
+                let (mine, tail) = whole[skip..].split_at_mut(fo * fi);
+                rest = tail;
+                at = offset + fo * fi;
+                let piece = pieces
+                    .get(2 * l)
+                    .ok_or_else(|| scratch_error(2 * l + 1, 0))?;
+                let (block, first_part) = match piece.owner {
+                    Some(o) => (fi, o),
+                    None => (piece.block, 0),
+                };
+                let blocks = crate::simd::transpose_row_blocks(mine, fi, fo, block)
+                    .ok_or_else(|| scratch_error(fo * fi, 0))?;
+                for (q, b) in (first_part..).zip(blocks) {
+                    if let Some(s) = rows.get_mut(q).and_then(|r| r.get_mut(l)) {
+                        *s = Some(b);
+                    }
+                }
+            }
+        }
+        let mut jobs: [Option<PiecesPart<'_, T>>; MAX_LANES] = std::array::from_fn(|_| None);
+        for (q, job) in jobs.iter_mut().enumerate().take(parts) {
+            if let (Some(p), Some(m), Some(v), Some(g), Some(r)) = (
+                ps.get_mut(q),
+                ms.get_mut(q),
+                vs.get_mut(q),
+                gs.get_mut(q),
+                rows.get_mut(q),
+            ) {
+                *job = Some(PiecesPart {
+                    p: std::mem::take(p),
+                    m: std::mem::take(m),
+                    v: std::mem::take(v),
+                    g: std::mem::take(g),
+                    rows: std::mem::take(r),
+                    q,
+                });
+            }
+        }
+        let batch = Batch {
+            x: &x[..],
+            acts: &acts[..],
+            deltas: &deltas[..],
+            dv: &dv[..],
+            n,
+        };
+        let layers = &layers[..];
+        let used = parts.min(MAX_LANES);
+        let finite = run_parts(jobs.get_mut(..used).unwrap_or(&mut []), |job| {
+            pieces_phase(layers, pieces, &consts, &batch, job)
+        })?;
         Ok((loss, Some(finite)))
     }
 }
@@ -1563,8 +2170,21 @@ impl<T: CriticScalar> MlpCritic<T> {
         let block = split_block(self.params.len(), lanes);
         // With the SIMD kernels on one thread: Adam by the SIMD pass (it checks the new weights
         // as it goes) and, for small minibatches, `Wᵀ` copies for the backward pass.
-        let fused = lanes == 1 && T::adam_fused_available() && !portable_fit_for_tests();
-        let use_wt = fused && batch <= WT_MAX_BATCH && self.transpose_all();
+        let simd = T::adam_fused_available() && !portable_fit_for_tests();
+        let fused = lanes == 1 && simd;
+        // On several threads, with the SIMD kernels: the two-phase step.
+        let hidden = self.layers.len().saturating_sub(1);
+        let parts = lanes > 1 && simd && (1..=PARTS_MAX_HIDDEN).contains(&hidden);
+        let fusable = self
+            .scratch
+            .mats
+            .iter()
+            .all(|&(_, rows, cols)| rows > SMALL_DIM && cols > SMALL_DIM);
+        let use_wt = (fused || (parts && fusable)) && batch <= WT_MAX_BATCH && self.transpose_all();
+        let pieces = plan_pieces(&self.layers, lanes);
+        if parts {
+            self.scratch.ensure_parts(&self.layers);
+        }
         for _ in 0..self.config.epochs {
             // Fisher–Yates.
             for i in (1..perm.len()).rev() {
@@ -1574,8 +2194,14 @@ impl<T: CriticScalar> MlpCritic<T> {
             let mut sum = 0.0;
             let mut count = 0usize;
             for idx in perm.chunks(batch) {
-                let (loss, stepped) =
-                    self.minibatch_grad(obs, targets, idx, lanes, use_wt, fused)?;
+                let (loss, stepped) = if parts && idx.len() > SMALL_DIM {
+                    self.minibatch_step_parts(obs, targets, idx, lanes, use_wt, &pieces)?
+                } else if parts {
+                    // A remainder of ≤ SMALL_DIM rows: the one-thread step (the same numbers).
+                    self.minibatch_grad(obs, targets, idx, 1, use_wt, true)?
+                } else {
+                    self.minibatch_grad(obs, targets, idx, lanes, use_wt, fused)?
+                };
                 let scan = match stepped {
                     // The SIMD step ran; it checks the gradient only through the weights.
                     Some(finite) => {
@@ -2474,6 +3100,83 @@ mod tests {
         same_on_every_thread_count::<f32>(3, vec![40, 9], 333, 5);
         same_on_every_thread_count::<f32>(105, vec![64, 70, 33], 700, 3);
         same_on_every_thread_count::<f64>(11, vec![64, 64], 500, 4);
+    }
+
+    /// The two-phase step on several threads ([`MlpCritic::minibatch_step_parts`]) with
+    /// three hidden layers kept transposed (one whose columns are too few to split, so one
+    /// part takes it whole), a thin first layer and a 3-row remainder minibatch (the one-thread
+    /// step): the same weights, optimizer state, losses and values as on one thread.
+    #[test]
+    fn two_phase_step_equals_one_thread() {
+        for (d, hidden, rows, size) in [
+            (7, vec![48, 24, 40], 203, 50),
+            (11, vec![256, 256], 1283, 64),
+            (4, vec![33, 70], 400, 48),
+        ] {
+            let (obs, targets) = data(rows, d, 41);
+            let cfg = MlpCriticConfig {
+                hidden,
+                minibatch_size: Some(size),
+                ..MlpCriticConfig::default()
+            };
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    let mut c = MlpCritic::<f32>::new(d, &cfg, &mut rng(42)).unwrap();
+                    let mut r = rng(43);
+                    let losses: Vec<f64> = (0..3)
+                        .map(|_| c.fit(&obs, &targets, &mut r).unwrap().loss)
+                        .collect();
+                    let mut v = vec![0.0; rows];
+                    c.values(&obs, &mut v).unwrap();
+                    (c, losses, v)
+                })
+            };
+            let one = run(1);
+            for threads in [2, 3, 4] {
+                let other = run(threads);
+                assert!(
+                    one.0 == other.0,
+                    "weights differ on {threads} threads, d {d}"
+                );
+                assert_eq!(one.1, other.1, "losses differ on {threads} threads, d {d}");
+                assert_eq!(one.2, other.2, "values differ on {threads} threads, d {d}");
+            }
+        }
+    }
+
+    /// A critic that diverges inside the two-phase step is reported as on one thread.
+    #[test]
+    fn two_phase_step_reports_divergence() {
+        let (obs, mut targets) = data(256, 11, 44);
+        targets[3] = 1e30;
+        let cfg = MlpCriticConfig {
+            minibatch_size: Some(64),
+            adam: AdamConfig {
+                lr: 1e30,
+                ..AdamConfig::default()
+            },
+            ..MlpCriticConfig::default()
+        };
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut c = MlpCritic::<f32>::new(11, &cfg, &mut rng(45)).unwrap();
+                let mut r = rng(46);
+                (0..4)
+                    .map(|_| c.fit(&obs, &targets, &mut r).map(|f| f.loss))
+                    .collect::<Vec<_>>()
+            })
+        };
+        let one = format!("{:?}", run(1));
+        assert!(one.contains("NonFinite"), "{one}");
+        assert_eq!(one, format!("{:?}", run(2)));
     }
 
     #[test]

@@ -296,6 +296,94 @@ pub fn grad_adam_f32(
     }
 }
 
+/// Rows `j0 .. j0 + nj` of a column-major `n × m` matrix (the transpose `Wᵀ` of an `m × n`
+/// layer, as the critic keeps it), for one thread to write while other threads write other
+/// rows of the same matrix. Made only by [`transpose_row_blocks`], which cuts one exclusive
+/// borrow of the matrix into disjoint blocks of rows.
+pub(crate) struct TransposeRows<'a, T> {
+    ptr: *mut T,
+    n: usize,
+    m: usize,
+    j0: usize,
+    nj: usize,
+    _borrow: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: a block reaches only its own rows, which no other block reaches (they come from one
+// exclusive borrow, cut into disjoint row ranges), so moving it to another thread is moving
+// exclusive access to those elements.
+unsafe impl<T: Send> Send for TransposeRows<'_, T> {}
+
+/// Cuts the column-major `n × m` matrix at the start of `wt` into blocks of `block` rows (the
+/// last one shorter), in order. `None` if `wt` is shorter than `n · m` or `block` is 0.
+pub(crate) fn transpose_row_blocks<T>(
+    wt: &mut [T],
+    n: usize,
+    m: usize,
+    block: usize,
+) -> Option<impl Iterator<Item = TransposeRows<'_, T>>> {
+    if block == 0 || wt.len() < n.checked_mul(m)? {
+        return None;
+    }
+    let ptr = wt.as_mut_ptr();
+    Some((0..n).step_by(block).map(move |j0| TransposeRows {
+        ptr,
+        n,
+        m,
+        j0,
+        nj: block.min(n - j0),
+        _borrow: std::marker::PhantomData,
+    }))
+}
+
+/// [`grad_adam_f32`] on the columns `rows.first() ..` (`rows.len()` of them) of the `m × n`
+/// layer only, so that several threads can each take a block of columns of one step: `p`, `mo`
+/// and `vo` hold just those columns (column-major `m × nj`), `acts` holds all `n` rows of the
+/// activations (the block reads its own rows), and the new columns are written transposed into
+/// the block's rows of the `n × m` transpose.
+///
+/// Every element gets the arithmetic of [`grad_adam_f32`] (the product's chain does not depend
+/// on which columns are computed together), so any split into column blocks is bit-identical
+/// to the whole layer at once. Returns `None` (nothing touched) when the kernel cannot run here
+/// or an operand does not fit; `Some(true)` when every new parameter is finite.
+#[allow(clippy::too_many_arguments)] // the product's operands and the optimizer's vectors
+pub(crate) fn grad_adam_cols_f32(
+    step: &AdamStep,
+    (m, n, k): (usize, usize, usize),
+    delta: &[f32],
+    acts: &[f32],
+    p: &mut [f32],
+    mo: &mut [f32],
+    vo: &mut [f32],
+    rows: &mut TransposeRows<'_, f32>,
+) -> Option<bool> {
+    let (j0, nj) = (rows.j0, rows.nj);
+    let len = [p.len(), mo.len(), vo.len()].into_iter().min()?;
+    let b = acts.get(j0..)?;
+    if !available()
+        || k > KC
+        || rows.n != n
+        || rows.m != m
+        || !covers(m, nj, k, delta, m, b, n, 1, len)
+    {
+        return None;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: AVX-512 F is present, `k ≤ KC`, every operand covers its elements (just
+        // checked), and `rows` gives this call exclusive access to rows `j0 .. j0 + nj` of the
+        // `n × m` transpose at `rows.ptr` (`j0 + nj ≤ n` by construction).
+        Some(unsafe {
+            x86::grad_adam_cols(step, (m, nj, k), n, delta, b, p, mo, vo, rows.ptr.add(j0))
+        })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (step, p, mo, vo);
+        None
+    }
+}
+
 /// `z := tanh(z + b)` on every column of `z` (column-major, `b.len()` rows per column), with
 /// `tanh` the critic's [`crate::mlp_critic::fast_tanh_f32`]: the same operations in the same
 /// order on 16 lanes at a time, so every element is bit-identical to the portable loop
@@ -542,12 +630,14 @@ mod x86 {
         }
     }
 
-    /// Columns `j0 .. j0 + nj` (`nj ≤ 16`) of the column-major `rows × cols` matrix at `sp`
-    /// written transposed to `dp` (column-major `cols × rows`): 16 × 16 register blocks, the
-    /// rows past the last full block (or all rows of a narrower group) one by one.
+    /// Columns `j0 .. j0 + nj` (`nj ≤ 16`) of the column-major matrix with `rows` rows at `sp`
+    /// written transposed to `dp` (column-major with leading dimension `cols`: element `(j, i)`
+    /// of the transpose at `j + i · cols`): 16 × 16 register blocks, the rows past the last
+    /// full block (or all rows of a narrower group) one by one.
     ///
     /// # Safety
-    /// AVX-512 F must be present; `sp` and `dp` hold `rows · cols` elements, `j0 + nj ≤ cols`.
+    /// AVX-512 F must be present; `sp` holds columns `.. j0 + nj` (`rows` each) and `dp`
+    /// `(rows − 1) · cols + j0 + nj` elements, `j0 + nj ≤ cols`.
     #[target_feature(enable = "avx512f")]
     unsafe fn transpose_cols(
         sp: *const f32,
@@ -734,11 +824,50 @@ mod x86 {
             wt: wt.as_mut_ptr(),
             rows: m,
             cols: n,
+            ld: n,
             transposed: 0,
             acc: _mm512_setzero_ps(),
         };
         // SAFETY: forwarded contract.
         unsafe { product(&mut out, m, n, k, delta, m, acts, n, 1) };
+        _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(out.acc, out.acc) == 0
+    }
+
+    /// See [`super::grad_adam_cols_f32`]: the `m × nj` block of columns, `acts` from the
+    /// block's first row (rows `ld` apart per sample), `wt` at the block's first row of the
+    /// transpose (leading dimension `ld`).
+    ///
+    /// # Safety
+    /// As [`grad_adam`] with `B = actsᵀ` strided by `ld` (`rsb = ld`, `csb = 1`), `p`, `mo`,
+    /// `vo` of `m · nj` elements, and `wt` valid for the block's rows of the transpose:
+    /// element `(j, i)` at `wt + j + i · ld` for `j < nj`, `i < m`.
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn grad_adam_cols(
+        step: &AdamStep,
+        (m, nj, k): (usize, usize, usize),
+        ld: usize,
+        delta: &[f32],
+        acts: &[f32],
+        p: &mut [f32],
+        mo: &mut [f32],
+        vo: &mut [f32],
+        wt: *mut f32,
+    ) -> bool {
+        let mut out = AdamOut {
+            k: step,
+            p: p.as_mut_ptr(),
+            m: mo.as_mut_ptr(),
+            v: vo.as_mut_ptr(),
+            wt,
+            rows: m,
+            cols: nj,
+            ld,
+            transposed: 0,
+            acc: _mm512_setzero_ps(),
+        };
+        // SAFETY: forwarded contract.
+        unsafe { product(&mut out, m, nj, k, delta, m, acts, ld, 1) };
         _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(out.acc, out.acc) == 0
     }
 
@@ -802,6 +931,8 @@ mod x86 {
         wt: *mut f32,
         rows: usize,
         cols: usize,
+        /// The leading dimension of the transpose at `wt` (`cols` for a whole layer).
+        ld: usize,
         /// Columns `.. transposed` are in `wt`.
         transposed: usize,
         /// Finiteness of the new parameters, as in [`Pass`].
@@ -850,9 +981,7 @@ mod x86 {
             while self.transposed < upto {
                 let nj = 16.min(upto - self.transposed);
                 // SAFETY: columns `transposed .. + nj` are final and in bounds.
-                unsafe {
-                    transpose_cols(self.p, self.rows, self.cols, self.transposed, nj, self.wt)
-                };
+                unsafe { transpose_cols(self.p, self.rows, self.ld, self.transposed, nj, self.wt) };
                 self.transposed += nj;
             }
         }
