@@ -634,10 +634,11 @@ impl<T: CriticScalar> Scratch<T> {
 }
 
 impl<T: CriticScalar> Scratch<T> {
-    /// Makes room for the two-phase step's buffers (after [`Scratch::ensure`]).
-    fn ensure_parts(&mut self, layers: &[Layer]) {
+    /// Makes room for the two-phase step's buffers for minibatches of `cols` samples
+    /// (allocates only when `cols` exceeds every earlier fit's).
+    fn ensure_parts(&mut self, layers: &[Layer], cols: usize) {
         let hidden = layers.len().saturating_sub(1);
-        let cap = self.cap;
+        let cap = cols.max(self.dv.len());
         if self.deltas.len() != hidden || self.dv.len() < cap {
             self.deltas.resize_with(hidden, Vec::new);
             for (d, l) in self.deltas.iter_mut().zip(layers) {
@@ -2183,7 +2184,7 @@ impl<T: CriticScalar> MlpCritic<T> {
         let use_wt = (fused || (parts && fusable)) && batch <= WT_MAX_BATCH && self.transpose_all();
         let pieces = plan_pieces(&self.layers, lanes);
         if parts {
-            self.scratch.ensure_parts(&self.layers);
+            self.scratch.ensure_parts(&self.layers, batch);
         }
         for _ in 0..self.config.epochs {
             // Fisher–Yates.

@@ -146,8 +146,10 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
     on_pool(2, || {
         // Every product split in two: both forward products and Wᵀδ by samples, ∂W of the
         // second layer by its 256 input columns, ∂W of the first (11 inputs) by its rows.
-        // With the kernel: ∂W of the second layer and Wᵀδ at 234 rows; nothing at 34 (one
-        // thread, the `Wᵀ` copy as above). A padded row of 6 samples is not split.
+        // With the kernel (the two-phase step): ∂W of the second layer (by its columns) and
+        // Wᵀδ (by samples) at 234 rows, one product per part; ∂W of the first layer, taken
+        // whole by one part, goes to the kernel (11 columns); nothing at 34 (one thread, the
+        // `Wᵀ` copy as above). A padded row of 6 samples is not split.
         if k {
             check::<f32>(11, vec![256, 256], (2 + 2, 0), 0, 0);
         } else {
@@ -155,5 +157,32 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
         }
         check::<f64>(3, vec![4, 5], (0, 0), 0, 0);
         check::<f32>(2, vec![], (0, 0), 0, 0);
+    });
+    two_phase_fit_with_transposes_does_not_allocate();
+}
+
+/// The two-phase step on two threads with the `Wᵀ` copies (minibatches of 56 rows): every
+/// product goes to the critic's kernel, so after the warm-up nothing at all is allocated.
+/// (Called from the test above: the counter is the process's.)
+fn two_phase_fit_with_transposes_does_not_allocate() {
+    if !zoac_core::simd::available() {
+        return;
+    }
+    on_pool(2, || {
+        let (obs, targets) = data(700, 11);
+        let cfg = MlpCriticConfig {
+            minibatch_size: Some(56),
+            ..MlpCriticConfig::default()
+        };
+        let mut c = MlpCritic::<f32>::new(11, &cfg, &mut ZRng::seed_from_u64(1)).unwrap();
+        let mut rng = ZRng::seed_from_u64(2);
+        c.fit(&obs, &targets, &mut rng).unwrap();
+        let before = allocations();
+        let mut steps = 0;
+        for _ in 0..3 {
+            steps += c.fit(&obs, &targets, &mut rng).unwrap().steps;
+        }
+        assert_eq!(steps, 3 * 3 * 13);
+        assert_eq!(allocations() - before, 0);
     });
 }
