@@ -59,6 +59,68 @@ fn locked<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
+/// Up to this many workers wait for their next segment in a ring on the stack.
+const RING: usize = 64;
+
+/// The workers waiting for their next segment, first in first out: a ring on the stack for up
+/// to [`RING`] workers, so the round-robin rollouts allocate nothing per iteration, and a
+/// `VecDeque` for more. Every worker is either in the queue or held by the thread running its
+/// segment, so the ring never holds more than it was made with.
+#[allow(clippy::large_enum_variant)] // the ring is on the stack on purpose: boxing it allocates
+enum RoundRobin<'a, W> {
+    Ring {
+        slots: [Option<&'a mut W>; RING],
+        head: usize,
+        len: usize,
+    },
+    Heap(VecDeque<&'a mut W>),
+}
+
+impl<'a, W> RoundRobin<'a, W> {
+    fn new(workers: &'a mut [W]) -> Self {
+        if workers.len() > RING {
+            return RoundRobin::Heap(workers.iter_mut().collect());
+        }
+        let len = workers.len();
+        let mut slots: [Option<&'a mut W>; RING] = std::array::from_fn(|_| None);
+        for (slot, w) in slots.iter_mut().zip(workers) {
+            *slot = Some(w);
+        }
+        RoundRobin::Ring {
+            slots,
+            head: 0,
+            len,
+        }
+    }
+
+    fn pop_front(&mut self) -> Option<&'a mut W> {
+        match self {
+            RoundRobin::Ring { slots, head, len } => {
+                if *len == 0 {
+                    return None;
+                }
+                let w = slots.get_mut(*head).and_then(Option::take);
+                *head = (*head + 1) % RING;
+                *len -= 1;
+                w
+            }
+            RoundRobin::Heap(q) => q.pop_front(),
+        }
+    }
+
+    fn push_back(&mut self, w: &'a mut W) {
+        match self {
+            RoundRobin::Ring { slots, head, len } => {
+                if let Some(slot) = slots.get_mut((*head + *len) % RING) {
+                    *slot = Some(w);
+                    *len += 1;
+                }
+            }
+            RoundRobin::Heap(q) => q.push_back(w),
+        }
+    }
+}
+
 /// What one iteration reports to observers.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IterReport {
@@ -1568,8 +1630,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                 .iter_mut()
                 .try_for_each(|w| w.advance(ctx, usize::MAX).map(|_| ()));
         }
-        // One small allocation per iteration (n references), none per step.
-        let queue = std::sync::Mutex::new(workers.iter_mut().collect::<VecDeque<_>>());
+        let queue = std::sync::Mutex::new(RoundRobin::new(workers));
         let take = || locked(&queue).pop_front();
         // The error reported is the lowest failing worker's, as on one thread (workers in
         // order, stopping at the first failure), whatever the schedule: once worker k fails,
@@ -2162,5 +2223,32 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             ckpt.save(path)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RoundRobin;
+
+    /// First in, first out, on the stack ring (up to `RING` workers, wrapping around) and on
+    /// the heap queue beyond it.
+    #[test]
+    fn round_robin_is_first_in_first_out() {
+        for n in [1usize, 5, super::RING, super::RING + 3] {
+            let mut workers: Vec<usize> = (0..n).collect();
+            let mut q = RoundRobin::new(&mut workers);
+            let mut order = Vec::new();
+            // Three rounds: each worker taken and put back, then all drained.
+            for _ in 0..3 * n {
+                let w = q.pop_front().unwrap();
+                order.push(*w);
+                q.push_back(w);
+            }
+            while let Some(w) = q.pop_front() {
+                order.push(*w);
+            }
+            let expected: Vec<usize> = (0..4 * n).map(|i| i % n).collect();
+            assert_eq!(order, expected, "{n} workers");
+        }
     }
 }
