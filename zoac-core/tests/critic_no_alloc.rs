@@ -9,53 +9,17 @@
 //! kernel (no allocation) takes the products whose `A` is column-major and whose `B` is either
 //! column-major or read transposed with an inner dimension ≤ 64 or ≤ 32 columns; the counts
 //! say which.
-#![allow(unsafe_code, clippy::unwrap_used)]
+#![allow(clippy::unwrap_used)]
 
+mod common;
+
+use common::counting::{Counting, allocations, count_here};
 use rand::{RngExt, SeedableRng};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use zoac_core::seed::ZRng;
 use zoac_core::{Critic, MlpCritic, MlpCriticConfig};
 
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Whether this thread's allocations count (set on the pools' threads and the test's).
-    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-fn count() {
-    if COUNTED.with(|c| c.get()) {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-    }
-}
-
-// SAFETY: forwards every call to the system allocator; only counts on the side.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCS.load(Ordering::SeqCst)
-}
 
 fn data(rows: usize, d: usize) -> (Vec<f64>, Vec<f64>) {
     let mut r = ZRng::seed_from_u64(7);
@@ -117,7 +81,7 @@ fn check<T: zoac_core::mlp_critic::CriticScalar>(
 fn on_pool(threads: usize, f: impl FnOnce() + Send) {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
-        .start_handler(|_| COUNTED.with(|c| c.set(true)))
+        .start_handler(|_| count_here())
         .build()
         .unwrap()
         .install(f);
@@ -125,7 +89,7 @@ fn on_pool(threads: usize, f: impl FnOnce() + Send) {
 
 #[test]
 fn fit_and_values_do_not_allocate_after_warm_up() {
-    COUNTED.with(|c| c.set(true));
+    count_here();
     // Whether the critic's AVX-512 kernel runs here.
     let k = zoac_core::simd::available();
     on_pool(1, || {

@@ -4,54 +4,20 @@
 //! tests' `Reach` and `Lin`, which allocate nothing per step. Without AVX-512 the critic's
 //! products go to `matrixmultiply`, which allocates per product, so the test checks only
 //! where the critic's own kernels run.
-#![allow(unsafe_code, clippy::unwrap_used)]
+#![allow(clippy::unwrap_used)]
 
 mod common;
 
+use common::counting::{Counting, allocations, count_here};
 use common::{Reach, lin, zoac_config};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use zoac_core::{Algorithm, Trainer};
-
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Whether this thread's allocations count (set on the pool's threads).
-    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-fn count() {
-    if COUNTED.with(|c| c.get()) {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-    }
-}
-
-// SAFETY: forwards every call to the system allocator; only counts on the side.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
 /// Allocations in each of `iters` iterations after `warm` warm-up iterations on a pool of
 /// `threads`.
-fn allocations(threads: usize, workers: usize, warm: usize, iters: usize) -> Vec<usize> {
+fn per_iteration(threads: usize, workers: usize, warm: usize, iters: usize) -> Vec<usize> {
     let mut config = zoac_config(3);
     config.eval_every = 0;
     if let Algorithm::Zoac(z) = &mut config.algorithm {
@@ -64,7 +30,7 @@ fn allocations(threads: usize, workers: usize, warm: usize, iters: usize) -> Vec
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
-        .start_handler(|_| COUNTED.with(|c| c.set(true)))
+        .start_handler(|_| count_here())
         .build()
         .unwrap();
     pool.install(|| {
@@ -74,9 +40,9 @@ fn allocations(threads: usize, workers: usize, warm: usize, iters: usize) -> Vec
         }
         (0..iters)
             .map(|_| {
-                let before = ALLOCS.load(Ordering::SeqCst);
+                let before = allocations();
                 t.iterate().unwrap();
-                ALLOCS.load(Ordering::SeqCst) - before
+                allocations() - before
             })
             .collect()
     })
@@ -91,10 +57,10 @@ fn zoac_iterations_do_not_allocate_after_warm_up() {
         for workers in [3, 8] {
             // The buffers grow to the largest iteration seen (here within the first 41: the
             // run is deterministic), then nothing is allocated.
-            let per_iteration = allocations(threads, workers, 50, 30);
+            let counts = per_iteration(threads, workers, 50, 30);
             assert!(
-                per_iteration.iter().all(|&a| a == 0),
-                "{threads} threads, {workers} workers: {per_iteration:?}"
+                counts.iter().all(|&a| a == 0),
+                "{threads} threads, {workers} workers: {counts:?}"
             );
         }
     }

@@ -1,6 +1,8 @@
 //! A tiny pure task and a linear policy for the engine's tests.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+pub mod counting;
+
 use rand::{RngExt, SeedableRng};
 use zoac_core::error::check_len;
 use zoac_core::mlp_critic::MlpCriticConfig;

@@ -1,0 +1,53 @@
+//! A global allocator that counts allocations on the threads that opt in, for the
+//! no-allocation tests. A test binary installs it with
+//! `#[global_allocator] static GLOBAL: common::counting::Counting = common::counting::Counting;`
+//! and marks the threads to count with [`count_here`] (a pool's start handler, the test's own
+//! thread); the harness's main thread, which may print or allocate meanwhile, is not counted.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The counting allocator (forwards to the system allocator).
+pub struct Counting;
+
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    /// Whether this thread's allocations count.
+    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Counts this thread's allocations from now on.
+pub fn count_here() {
+    COUNTED.with(|c| c.set(true));
+}
+
+/// Allocations counted so far, on every counted thread.
+pub fn allocations() -> usize {
+    ALLOCS.load(Ordering::SeqCst)
+}
+
+fn count() {
+    if COUNTED.with(|c| c.get()) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
+// SAFETY: forwards every call to the system allocator; only counts on the side.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
