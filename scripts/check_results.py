@@ -178,10 +178,11 @@ def seed_files(root, *parts):
 
 def hopper_settings(root, seeds=range(20)):
     """Hopper-v5, ZOAC (linear): the default's and the four variants' rows of `seeds`, as (key,
-    files). The default's seeds come from four sets of runs and stop at 29 (fewer files than
+    files). The default's seeds come from five sets of runs and stop at 39 (fewer files than
     seeds asked for then); a variant's file may not exist."""
     default = [("table1", "zoac-linear-hopper", range(5)), ("variants", "zoac-linear-hopper-L20", range(5, 15)),
-               ("seeds15-19", "zoac-linear-hopper", range(15, 20)), ("seeds20-29", "zoac-linear-hopper", range(20, 30))]
+               ("seeds15-19", "zoac-linear-hopper", range(15, 20)), ("seeds20-29", "zoac-linear-hopper", range(20, 30)),
+               ("seeds30-39", "zoac-linear-hopper", range(30, 40))]
     default = [(sub, stem, [k for k in ks if k in seeds]) for sub, stem, ks in default]
     return [("default", seed_files(root, *default))] + [
         (stem, seed_files(root, ("variants", f"zoac-linear-hopper-{stem}", seeds)))
@@ -191,6 +192,7 @@ def hopper_settings(root, seeds=range(20)):
 def check_seed_subsets(lines, root, errors):
     hopper = dict(hopper_settings(root))
     hopper30 = dict(hopper_settings(root, range(30)))
+    hopper40 = dict(hopper_settings(root, range(40)))
     # The default HalfCheetah config's rows, by five seeds.
     halfcheetah = [(sub, "zoac-linear-halfcheetah", range(k, k + 5))
                    for sub, k in (("table1", 0), ("seeds5-9", 5), ("seeds10-14", 10), ("seeds15-19", 15))]
@@ -206,6 +208,9 @@ def check_seed_subsets(lines, root, errors):
              "hopper", hopper30["n8N10H16-aaf"]),
             ("Hopper-v5, the same with the step one iteration late, seeds 20–29 added (thirtieth session)", 3300,
              "hopper", hopper30["n8N10H16-aafd"]),
+            ("Hopper-v5, seeds 30–39 added (thirty-second session)", 3300, "hopper", hopper40["default"]),
+            ("Hopper-v5, n = 8, N = 10 and advantages after the fit, seeds 30–39 added (thirty-second session)", 3300,
+             "hopper", hopper40["n8N10H16-aaf"]),
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", seed_files(root, *halfcheetah[:3])),
             ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
              seed_files(root, *halfcheetah)),
