@@ -929,6 +929,40 @@ fn par_blocks<A: Send>(
     first_error.map_or(Ok(()), |(_, e)| Err(e))
 }
 
+/// `z := tanh(z + b)` on every column of `z` (`b.len()` rows): the SIMD kernel where it runs,
+/// else the portable loop (the same numbers).
+fn bias_tanh<T: CriticScalar>(z: &mut [T], b: &[T]) {
+    if !T::bias_tanh_kernel(z, b) {
+        for col in z.chunks_exact_mut(b.len().max(1)) {
+            for (zi, &bi) in col.iter_mut().zip(b) {
+                *zi = (*zi + bi).tanh_act();
+            }
+        }
+    }
+}
+
+/// `g_i = Σ_j d_j a_{first + i, j}` over the columns `a_j` (`rows` each) of `a`, in column order:
+/// the output layer's weight gradient, rows `first ..` of it.
+fn weighted_column_sum<T: CriticScalar>(g: &mut [T], d: &[T], a: &[T], rows: usize, first: usize) {
+    g.iter_mut().for_each(|x| *x = T::zero());
+    for (&dj, col) in d.iter().zip(a.chunks_exact(rows.max(1))) {
+        for (x, &aij) in g.iter_mut().zip(col.iter().skip(first)) {
+            *x += dj * aij;
+        }
+    }
+}
+
+/// `g_i = Σ_j d_{first + i, j}` over the columns of `d` (`rows` each), in column order: a
+/// bias gradient, entries `first ..` of it.
+fn column_sum<T: CriticScalar>(g: &mut [T], d: &[T], rows: usize, first: usize) {
+    g.iter_mut().for_each(|x| *x = T::zero());
+    for col in d.chunks_exact(rows.max(1)) {
+        for (x, &di) in g.iter_mut().zip(col.iter().skip(first)) {
+            *x += di;
+        }
+    }
+}
+
 /// Forward pass over the first `n` columns of `x`; fills the hidden activations and `out`.
 /// Split by columns over the current rayon pool.
 fn forward<T: CriticScalar>(
@@ -965,13 +999,7 @@ fn forward<T: CriticScalar>(
                 Op::col_major(w, fo, fi),
                 Op::col_major(sub(a_in, c0 * fi, nb * fi)?, fi, nb),
             )?;
-            if !T::bias_tanh_kernel(part, b) {
-                for col in part.chunks_exact_mut(fo) {
-                    for (z, &bi) in col.iter_mut().zip(b) {
-                        *z = (*z + bi).tanh_act();
-                    }
-                }
-            }
+            bias_tanh(part, b);
             Ok(())
         })?;
     }
@@ -1037,12 +1065,7 @@ fn backward<T: CriticScalar>(
         let (gw, gb) = block.split_at_mut(fi);
         // ∂w_i = Σ_j dV_j a_ij, split by i.
         par_blocks(gw, 1, split_block(fi, lanes), |i0, part| {
-            part.iter_mut().for_each(|g| *g = T::zero());
-            for (&d, col) in dv.iter().zip(a_in.chunks_exact(fi)) {
-                for (g, &a) in part.iter_mut().zip(col.iter().skip(i0)) {
-                    *g += d * a;
-                }
-            }
+            weighted_column_sum(part, dv, a_in, fi, i0);
             Ok(())
         })?;
         let mut db = T::zero();
@@ -1127,12 +1150,7 @@ fn backward<T: CriticScalar>(
             }
         }
         par_blocks(gb, 1, split_block(fo, lanes), |i0, part| {
-            part.iter_mut().for_each(|g| *g = T::zero());
-            for col in d.chunks_exact(fo) {
-                for (g, &di) in part.iter_mut().zip(col.iter().skip(i0)) {
-                    *g += di;
-                }
-            }
+            column_sum(part, d, fo, i0);
             Ok(())
         })?;
         if l > 0 {
@@ -1373,13 +1391,7 @@ fn columns_phase<T: CriticScalar>(
         let w = sub(params, layer.w, layer.w_len())?;
         let b = sub(params, layer.w + layer.w_len(), fo)?;
         matmul(a_out, Op::col_major(w, fo, fi), Op::col_major(a_in, fi, nb))?;
-        if !T::bias_tanh_kernel(a_out, b) {
-            for col in a_out.chunks_exact_mut(fo) {
-                for (z, &bi) in col.iter_mut().zip(b) {
-                    *z = (*z + bi).tanh_act();
-                }
-            }
-        }
+        bias_tanh(a_out, b);
     }
     let fi = last.fan_in;
     let top = hidden
@@ -1521,12 +1533,7 @@ fn pieces_phase<T: CriticScalar>(
                 }
                 if l == last {
                     // ∂w_i = Σ_j dV_j a_ij.
-                    g.iter_mut().for_each(|x| *x = T::zero());
-                    for (&dj, col) in d.iter().zip(a_in.chunks_exact(fi)) {
-                        for (x, &a) in g.iter_mut().zip(col.iter().skip(first)) {
-                            *x += dj * a;
-                        }
-                    }
+                    weighted_column_sum(g, d, a_in, fi, first);
                 } else {
                     // ∂W = δ Aᵀ on columns `first ..`.
                     let at = Op {
@@ -1539,12 +1546,7 @@ fn pieces_phase<T: CriticScalar>(
                     matmul(g, Op::col_major(d, fo, n), at)?;
                 }
             } else {
-                g.iter_mut().for_each(|x| *x = T::zero());
-                for col in d.chunks_exact(fo) {
-                    for (x, &di) in g.iter_mut().zip(col.iter().skip(first)) {
-                        *x += di;
-                    }
-                }
+                column_sum(g, d, fo, first);
             }
             finite &= T::adam_fused(consts, p, g, m, v, 0, &[], &mut [])
                 .ok_or_else(|| scratch_error(units, n))?;

@@ -816,21 +816,9 @@ mod x86 {
         vo: &mut [f32],
         wt: &mut [f32],
     ) -> bool {
-        let mut out = AdamOut {
-            k: step,
-            p: p.as_mut_ptr(),
-            m: mo.as_mut_ptr(),
-            v: vo.as_mut_ptr(),
-            wt: wt.as_mut_ptr(),
-            rows: m,
-            cols: n,
-            ld: n,
-            transposed: 0,
-            acc: _mm512_setzero_ps(),
-        };
-        // SAFETY: forwarded contract.
-        unsafe { product(&mut out, m, n, k, delta, m, acts, n, 1) };
-        _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(out.acc, out.acc) == 0
+        // SAFETY: forwarded contract; the whole layer is one block of columns, its transpose
+        // `wt` of leading dimension `n`.
+        unsafe { grad_adam_cols(step, (m, n, k), n, delta, acts, p, mo, vo, wt.as_mut_ptr()) }
     }
 
     /// See [`super::grad_adam_cols_f32`]: the `m × nj` block of columns, `acts` from the
