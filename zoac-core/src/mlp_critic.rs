@@ -15,8 +15,9 @@
 //! `Wᵀ δ` are expressed as nalgebra `gemm` calls on zero-copy strided (transposed) views, so
 //! every large product goes through nalgebra's `matrixmultiply` kernel — or, for `f32` on a
 //! CPU with AVX-512, through the crate's own kernel wherever `A` is column-major (`W A`, and
-//! `δ Aᵀ` with at most 64 samples or 32 inputs), which reads `A` in place instead of packing
-//! it and gives the same numbers bit for bit (`zoac_core::simd`; `ZOAC_SIMD=0` turns it off).
+//! `δ Aᵀ` with at most 64 samples or 32 inputs, and `Wᵀ δ` from a kept copy of `Wᵀ` for
+//! minibatches of at most 256 rows), which reads `A` in place instead of packing it and gives
+//! the same numbers bit for bit (`zoac_core::simd`; `ZOAC_SIMD=0` turns it off).
 //! Products with a dimension ≤ 5 (e.g. a first layer over 3 observations) take a plain loop
 //! instead, because nalgebra's non-`matrixmultiply` fallback mishandles strided operands. The
 //! scalar output layer is done by hand (dot products and axpys).
@@ -546,10 +547,14 @@ fn portable_fit_for_tests() -> bool {
     false
 }
 
-/// Largest minibatch whose fit keeps `Wᵀ` copies: refreshing them costs ≈ 12 µs per step
-/// (256 × 256), which the kernel's `Wᵀ δ` saves over `matrixmultiply` at 20 samples (fit
-/// 10 % faster) but not at 107 or 320 (`fb` A/B in docs/performance.md).
-const WT_MAX_BATCH: usize = 64;
+/// Largest minibatch whose fit keeps `Wᵀ` copies: the fused gradient + Adam kernel that
+/// refreshes them takes at most [`crate::simd::KC`] samples. Since the copies are written by
+/// the Adam pass itself they pay off at every batch up to that (HalfCheetah's 107 rows and the
+/// neural configs' 214: fits 5–10 % faster on one thread, docs/performance.md), and with them
+/// no product of the fit goes to `matrixmultiply`, which allocates a packing buffer per
+/// product. (It was 64, from a measurement made when refreshing the copies was a pass of its
+/// own.) Wider minibatches (Ant's 1463) take `matrixmultiply` for `Wᵀ δ`.
+const WT_MAX_BATCH: usize = crate::simd::KC;
 
 /// Offset of `Wᵀ` in `Scratch::wt` (so that it does not share 4 KiB-aliased addresses with `W`).
 const WT_PAD: usize = 40;
@@ -3115,6 +3120,10 @@ mod tests {
             (7, vec![48, 24, 40], 203, 50),
             (11, vec![256, 256], 1283, 64),
             (4, vec![33, 70], 400, 48),
+            // `Wᵀ` copies at a HalfCheetah-like 107-row batch (beyond the old bar of 64) ...
+            (17, vec![256, 256], 1284, 107),
+            // ... and none at 320 rows (wider than the fused kernel's 256).
+            (11, vec![256, 256], 1280, 320),
         ] {
             let (obs, targets) = data(rows, d, 41);
             let cfg = MlpCriticConfig {

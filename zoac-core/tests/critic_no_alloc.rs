@@ -7,8 +7,9 @@
 //! its packing buffer once per product. The test counts those products exactly, so any
 //! allocation by the critic itself still fails it. On a CPU with AVX-512 the critic's own
 //! kernel (no allocation) takes the products whose `A` is column-major and whose `B` is either
-//! column-major or read transposed with an inner dimension ≤ 64 or ≤ 32 columns; the counts
-//! say which.
+//! column-major or read transposed with an inner dimension ≤ 64 or ≤ 32 columns, and with
+//! minibatches of at most 256 rows the critic keeps `Wᵀ` copies, so that the whole fit runs
+//! on its kernels: nothing is allocated at all. The counts say which.
 #![allow(clippy::unwrap_used)]
 
 mod common;
@@ -30,13 +31,15 @@ fn data(rows: usize, d: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// Runs fits and values after a warm-up and returns the allocations they made.
 /// `mm_per_step`: products that go through matrixmultiply (all dims > 5) per minibatch step of
-/// 234 rows and of 34 rows (fitted on one thread, being narrower than 48); `mm_per_chunk`: per
+/// 700 / `minibatches` rows and of 100 / `minibatches` rows (34 with 3 minibatches: fitted on
+/// one thread, being narrower than 48; 50 with 2: on the pool); `mm_per_chunk`: per
 /// `values` chunk (of at most 512 rows); `mm_per_row`: per `values` of one row, which is padded
 /// to 6 rows (`SMALL_DIM + 1`), so its products are as wide as a batch's and never split. On
 /// several threads a product split into parts is one product per part.
 fn check<T: zoac_core::mlp_critic::CriticScalar>(
     obs_dim: usize,
     hidden: Vec<usize>,
+    minibatches: usize,
     mm_per_step: (usize, usize),
     mm_per_chunk: usize,
     mm_per_row: usize,
@@ -44,7 +47,7 @@ fn check<T: zoac_core::mlp_critic::CriticScalar>(
     let (obs, targets) = data(700, obs_dim);
     let cfg = MlpCriticConfig {
         hidden,
-        minibatches: 3,
+        minibatches,
         ..MlpCriticConfig::default()
     };
     let mut c = MlpCritic::<T>::new(obs_dim, &cfg, &mut ZRng::seed_from_u64(1)).unwrap();
@@ -59,7 +62,8 @@ fn check<T: zoac_core::mlp_critic::CriticScalar>(
     for _ in 0..3 {
         steps += c.fit(&obs, &targets, &mut rng).unwrap().steps;
         c.values(&obs, &mut out).unwrap(); // 2 chunks
-        // Fewer rows than before: still no allocation (batch 34 > 5: products still counted).
+        // Fewer rows than before: still no allocation (batch 34 or 50 > 5: products still
+        // counted).
         small_steps += c
             .fit(&obs[..100 * obs_dim], &targets[..100], &mut rng)
             .unwrap()
@@ -67,13 +71,14 @@ fn check<T: zoac_core::mlp_critic::CriticScalar>(
         // One row, padded to 6.
         c.values(&obs[..obs_dim], &mut out[..1]).unwrap();
     }
-    assert_eq!((steps, small_steps), (3 * 9, 3 * 9));
+    let per_fit = 3 * minibatches;
+    assert_eq!((steps, small_steps), (3 * per_fit, 3 * per_fit));
     let expected =
         steps * mm_per_step.0 + small_steps * mm_per_step.1 + 3 * 2 * mm_per_chunk + 3 * mm_per_row;
     assert_eq!(
         allocations() - before,
         expected,
-        "obs_dim {obs_dim}, {:?}",
+        "obs_dim {obs_dim}, {:?}, {minibatches} minibatches",
         cfg.hidden
     );
 }
@@ -95,32 +100,37 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
     on_pool(1, || {
         // The paper's critic: per step the two forward products, ∂W for both hidden layers
         // and Wᵀδ into the first one; per values chunk, and per padded row, the two forward
-        // products. With the kernel: ∂W of the second layer at 234 rows (transposed B, inner
-        // dimension 234, 256 columns) and Wᵀδ (row-major A) at 234 rows; at 34 rows Wᵀδ
-        // reads the critic's `Wᵀ` copy with the kernel too.
+        // products. With the kernel, at 234 and 34 rows: ∂W of the second layer by the fused
+        // kernel and Wᵀδ reading the critic's `Wᵀ` copy: nothing. At 350 rows (no copies:
+        // wider than 256) ∂W of the second layer (transposed B, inner dimension 350, 256
+        // columns) and Wᵀδ (row-major A).
         if k {
-            check::<f32>(11, vec![256, 256], (2, 0), 0, 0);
+            check::<f32>(11, vec![256, 256], 3, (0, 0), 0, 0);
+            check::<f32>(11, vec![256, 256], 2, (2, 0), 0, 0);
         } else {
-            check::<f32>(11, vec![256, 256], (5, 5), 2, 2);
+            check::<f32>(11, vec![256, 256], 3, (5, 5), 2, 2);
         }
         // Thin layers (every product through the plain loop): nothing at all. f64 too.
-        check::<f64>(3, vec![4, 5], (0, 0), 0, 0);
-        check::<f32>(2, vec![], (0, 0), 0, 0);
+        check::<f64>(3, vec![4, 5], 3, (0, 0), 0, 0);
+        check::<f32>(2, vec![], 3, (0, 0), 0, 0);
     });
     on_pool(2, || {
         // Every product split in two: both forward products and Wᵀδ by samples, ∂W of the
         // second layer by its 256 input columns, ∂W of the first (11 inputs) by its rows.
-        // With the kernel (the two-phase step): ∂W of the second layer (by its columns) and
-        // Wᵀδ (by samples) at 234 rows, one product per part; ∂W of the first layer, taken
-        // whole by one part, goes to the kernel (11 columns); nothing at 34 (one thread, the
-        // `Wᵀ` copy as above). A padded row of 6 samples is not split.
+        // With the kernel (the two-phase step), at 234 rows: ∂W of the second layer by the
+        // fused kernel on each part's columns, Wᵀδ on each part's samples from the `Wᵀ` copy,
+        // ∂W of the first layer, taken whole by one part, by the kernel (11 columns): nothing;
+        // nothing at 34 (one thread, as above) nor at 50 (the pool, as at 234). At 350 rows
+        // (no copies) ∂W of the second layer and Wᵀδ, one product per part. A padded row of 6
+        // samples is not split.
         if k {
-            check::<f32>(11, vec![256, 256], (2 + 2, 0), 0, 0);
+            check::<f32>(11, vec![256, 256], 3, (0, 0), 0, 0);
+            check::<f32>(11, vec![256, 256], 2, (2 + 2, 0), 0, 0);
         } else {
-            check::<f32>(11, vec![256, 256], (2 + 2 + 2 + 2 + 2, 5), 4, 2);
+            check::<f32>(11, vec![256, 256], 3, (2 + 2 + 2 + 2 + 2, 5), 4, 2);
         }
-        check::<f64>(3, vec![4, 5], (0, 0), 0, 0);
-        check::<f32>(2, vec![], (0, 0), 0, 0);
+        check::<f64>(3, vec![4, 5], 3, (0, 0), 0, 0);
+        check::<f32>(2, vec![], 3, (0, 0), 0, 0);
     });
     two_phase_fit_with_transposes_does_not_allocate();
 }
