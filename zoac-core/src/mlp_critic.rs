@@ -549,8 +549,9 @@ fn portable_fit_for_tests() -> bool {
 
 /// Largest minibatch whose fit keeps `Wᵀ` copies: the fused gradient + Adam kernel that
 /// refreshes them takes at most [`crate::simd::KC`] samples. Since the copies are written by
-/// the Adam pass itself they pay off at every batch up to that (HalfCheetah's 107 rows and the
-/// neural configs' 214: fits 5–10 % faster on one thread, docs/performance.md), and with them
+/// the Adam pass itself they pay off at the batches measured up to that (HalfCheetah's 107
+/// rows and the neural configs' 214: the one-thread fit faster in 7 of 8 rounds, by 12–15 % on
+/// the means; docs/performance.md), and with them
 /// no product of the fit goes to `matrixmultiply`, which allocates a packing buffer per
 /// product. (It was 64, from a measurement made when refreshing the copies was a pass of its
 /// own.) Wider minibatches (Ant's 1463) take `matrixmultiply` for `Wᵀ δ`.
