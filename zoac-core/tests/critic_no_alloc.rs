@@ -14,7 +14,7 @@
 
 mod common;
 
-use common::counting::{Counting, allocations, count_here};
+use common::counting::{Counting, allocations, count_here, on_counted_pool};
 use rand::{RngExt, SeedableRng};
 use zoac_core::seed::ZRng;
 use zoac_core::{Critic, MlpCritic, MlpCriticConfig};
@@ -84,12 +84,7 @@ fn check<T: zoac_core::mlp_critic::CriticScalar>(
 }
 
 fn on_pool(threads: usize, f: impl FnOnce() + Send) {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .start_handler(|_| count_here())
-        .build()
-        .unwrap()
-        .install(f);
+    on_counted_pool(threads, f);
 }
 
 #[test]

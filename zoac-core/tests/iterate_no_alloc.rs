@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::counting::{Counting, allocations, count_here};
+use common::counting::{Counting, allocations, on_counted_pool};
 use common::{Reach, lin, zoac_config};
 use zoac_core::{Algorithm, Trainer};
 
@@ -28,12 +28,7 @@ fn per_iteration(threads: usize, workers: usize, warm: usize, iters: usize) -> V
         // product; see `critic_no_alloc.rs`).
         z.critic.minibatches = workers * 2;
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .start_handler(|_| count_here())
-        .build()
-        .unwrap();
-    pool.install(|| {
+    on_counted_pool(threads, || {
         let mut t = Trainer::new(config, || Ok(Reach::new(40)), lin()).unwrap();
         for _ in 0..warm {
             t.iterate().unwrap();

@@ -23,6 +23,31 @@ pub fn count_here() {
     COUNTED.with(|c| c.set(true));
 }
 
+/// Stops counting this thread's allocations.
+pub fn stop_counting_here() {
+    COUNTED.with(|c| c.set(false));
+}
+
+/// Runs `f` on a new rayon pool of `threads` threads whose allocations count. rayon's deques
+/// register a thread with crossbeam's epoch collector on its first steal, which allocates
+/// once and may come late (a thread that has not stolen in fifty iterations did so in the
+/// fifty-first), and a thread of a dropped pool allocates as it retires in the background.
+/// Neither is the code under test, so each thread registers before it starts counting, and
+/// every thread stops counting before the pool is dropped.
+pub fn on_counted_pool<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .start_handler(|_| {
+            drop(crossbeam_epoch::pin());
+            count_here();
+        })
+        .build()
+        .expect("a thread pool");
+    let out = pool.install(f);
+    pool.broadcast(|_| stop_counting_here());
+    out
+}
+
 /// Allocations counted so far, on every counted thread.
 pub fn allocations() -> usize {
     ALLOCS.load(Ordering::SeqCst)
