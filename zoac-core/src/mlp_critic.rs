@@ -14,10 +14,11 @@
 //! forward pass is `Z = W A + b 1ᵀ`, `A' = tanh(Z)`; the back-propagation products `δ Aᵀ` and
 //! `Wᵀ δ` are expressed as nalgebra `gemm` calls on zero-copy strided (transposed) views, so
 //! every large product goes through nalgebra's `matrixmultiply` kernel — or, for `f32` on a
-//! CPU with AVX-512, through the crate's own kernel wherever `A` is column-major (`W A`, and
-//! `δ Aᵀ` with at most 64 samples or 32 inputs, and `Wᵀ δ` from a kept copy of `Wᵀ` for
-//! minibatches of at most 256 rows), which reads `A` in place instead of packing it and gives
-//! the same numbers bit for bit (`zoac_core::simd`; `ZOAC_SIMD=0` turns it off).
+//! CPU with AVX-512, through the crate's own kernel (every product with no dimension ≤ 5),
+//! which reads a column-major `A` in place instead of packing it (`Wᵀ δ` reads a kept copy of
+//! `Wᵀ` for minibatches of at most 256 rows; a row-major operand is otherwise copied into
+//! scratch of the critic's, sized before the fit, never allocated per product) and gives the same numbers bit for
+//! bit (`zoac_core::simd`; `ZOAC_SIMD=0` turns it off).
 //! Products with a dimension ≤ 5 (e.g. a first layer over 3 observations) take a plain loop
 //! instead, because nalgebra's non-`matrixmultiply` fallback mishandles strided operands. The
 //! scalar output layer is done by hand (dot products and axpys).
@@ -146,23 +147,20 @@ pub(crate) const TANH_POLY: [f32; 7] = [
 #[allow(private_interfaces)]
 mod sealed {
     use crate::optim::AdamKernel;
-    use crate::simd::{AdamStep, TransposeRows};
+    use crate::simd::{AdamStep, StridedB, TransposeRows};
 
     /// Only `f32` and `f64`.
     pub trait Sealed: Sized {
-        /// `c = a · b` by [`crate::simd::gemm_f32`] (bit-identical to `matrixmultiply`) when
-        /// it can run; `false` (nothing done) otherwise. Arguments as there.
-        #[allow(clippy::too_many_arguments)]
+        /// `c = a · b` by [`crate::simd::gemm_packed_f32`] (bit-identical to
+        /// `matrixmultiply`) when it can run; `false` (nothing done) otherwise. Arguments as
+        /// there.
         fn gemm_kernel(
             _c: &mut [Self],
-            _m: usize,
-            _n: usize,
-            _k: usize,
-            _a: &[Self],
-            _lda: usize,
-            _b: &[Self],
-            _rsb: usize,
-            _csb: usize,
+            _dims: (usize, usize, usize),
+            _a: (&[Self], usize, usize),
+            _b: (&[Self], usize, usize),
+            _strided_b: StridedB,
+            _packs: Option<(&mut Vec<Self>, &mut Vec<Self>)>,
         ) -> bool {
             false
         }
@@ -233,19 +231,15 @@ mod sealed {
         }
     }
     impl Sealed for f32 {
-        #[allow(clippy::too_many_arguments)]
         fn gemm_kernel(
             c: &mut [f32],
-            m: usize,
-            n: usize,
-            k: usize,
-            a: &[f32],
-            lda: usize,
-            b: &[f32],
-            rsb: usize,
-            csb: usize,
+            dims: (usize, usize, usize),
+            a: (&[f32], usize, usize),
+            b: (&[f32], usize, usize),
+            strided_b: StridedB,
+            packs: Option<(&mut Vec<f32>, &mut Vec<f32>)>,
         ) -> bool {
-            crate::simd::gemm_f32(c, m, n, k, a, lda, b, rsb, csb)
+            crate::simd::gemm_packed_f32(c, dims, a, b, strided_b, packs)
         }
 
         fn transpose_kernel(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) -> bool {
@@ -528,6 +522,32 @@ struct Scratch<T> {
     deltas: Vec<Vec<T>>,
     dv: Vec<T>,
     resid: Vec<f64>,
+    /// One [`Pack`] per part of a pass (for the SIMD kernels only; empty otherwise).
+    packs: Vec<Pack<T>>,
+}
+
+/// One part's buffers for the operands the SIMD kernel copies column-major before a product
+/// ([`crate::simd::gemm_packed_f32`]): `a` for a row-major `A` (`Wᵀ` as a view of `W`), `b`
+/// for a `B` strided by rows (`Aᵀ`). Sized before a fit by [`Scratch::ensure_packs`], so that
+/// no product allocates.
+struct Pack<T> {
+    a: Vec<T>,
+    b: Vec<T>,
+}
+
+impl<T> Default for Pack<T> {
+    fn default() -> Self {
+        Pack {
+            a: Vec::new(),
+            b: Vec::new(),
+        }
+    }
+}
+
+impl<T> Pack<T> {
+    fn bufs(&mut self) -> (&mut Vec<T>, &mut Vec<T>) {
+        (&mut self.a, &mut self.b)
+    }
 }
 
 // Tests compare the SIMD fit path with the portable one on the same machine.
@@ -552,9 +572,9 @@ fn portable_fit_for_tests() -> bool {
 /// the Adam pass itself they pay off at the batches measured up to that (HalfCheetah's 107
 /// rows and the neural configs' 214: the one-thread fit faster in 7 of 8 rounds, by 12–15 % on
 /// the means; docs/performance.md), and with them
-/// no product of the fit goes to `matrixmultiply`, which allocates a packing buffer per
-/// product. (It was 64, from a measurement made when refreshing the copies was a pass of its
-/// own.) Wider minibatches (Ant's 1463) take `matrixmultiply` for `Wᵀ δ`.
+/// no product of the fit copies an operand. (It was 64, from a measurement made when
+/// refreshing the copies was a pass of its own.) Wider minibatches (Ant's 1463) copy `Wᵀ`
+/// into a [`Pack`] for each `Wᵀ δ` ([`crate::simd::gemm_packed_f32`]).
 const WT_MAX_BATCH: usize = crate::simd::KC;
 
 /// Offset of `Wᵀ` in `Scratch::wt` (so that it does not share 4 KiB-aliased addresses with `W`).
@@ -584,6 +604,7 @@ impl<T> Default for Scratch<T> {
             deltas: Vec::new(),
             dv: Vec::new(),
             resid: Vec::new(),
+            packs: Vec::new(),
         }
     }
 }
@@ -640,6 +661,30 @@ impl<T: CriticScalar> Scratch<T> {
 }
 
 impl<T: CriticScalar> Scratch<T> {
+    /// Makes room in `lanes` [`Pack`]s for every copy a fit with minibatches of `cols` samples
+    /// may make: `Wᵀ` of any layer, and `Aᵀ` of any layer's input (allocates only when these
+    /// exceed every earlier fit's).
+    fn ensure_packs(&mut self, layers: &[Layer], obs_dim: usize, cols: usize, lanes: usize) {
+        let a = layers.iter().map(Layer::w_len).max().unwrap_or(0);
+        let b = layers
+            .iter()
+            .map(|l| l.fan_in.max(obs_dim))
+            .max()
+            .unwrap_or(0)
+            .saturating_mul(cols);
+        if self.packs.len() < lanes {
+            self.packs.resize_with(lanes, Pack::default);
+        }
+        for p in &mut self.packs {
+            if p.a.len() < a {
+                p.a.resize(a, T::zero());
+            }
+            if p.b.len() < b {
+                p.b.resize(b, T::zero());
+            }
+        }
+    }
+
     /// Makes room for the two-phase step's buffers for minibatches of `cols` samples
     /// (allocates only when `cols` exceeds every earlier fit's).
     fn ensure_parts(&mut self, layers: &[Layer], cols: usize) {
@@ -746,33 +791,51 @@ impl<'a, T> Op<'a, T> {
 /// fallback mishandles strided operands), so such products take the plain loop instead.
 const SMALL_DIM: usize = 5;
 
-/// A `B` operand read transposed (`B(p, j)` strided by rows, as in `δ Aᵀ`) goes to the SIMD
-/// kernel only with an inner dimension up to this or at most [`KERNEL_STRIDED_B_MAX_N`]
-/// columns: otherwise `matrixmultiply`'s packed copy is faster (`cargo bench -p zoac-core
-/// --bench critic`, part (d): 256 × 107 × 256 0.95×, 256 × 320 × 256 0.82× the speed, while
-/// 256 × 20 × 256 is even and the thin 256 × k × 11 of a first layer 2.4× faster at any k).
+/// A `B` operand read transposed (`B(p, j)` strided by rows, as in `δ Aᵀ`) is read in place by
+/// the SIMD kernel only with an inner dimension up to this or at most
+/// [`KERNEL_STRIDED_B_MAX_N`] columns: otherwise it is first copied column-major, as
+/// `matrixmultiply` packs it (reading it strided, the kernel ran 256 × 107 × 256 at 0.95× and
+/// 256 × 320 × 256 at 0.82× `matrixmultiply`'s speed, `cargo bench -p zoac-core --bench
+/// critic`, part (d), while 256 × 20 × 256 was even and the thin 256 × k × 11 of a first layer
+/// 2.4× faster at any k).
 const KERNEL_STRIDED_B_MAX_K: usize = 64;
 /// See [`KERNEL_STRIDED_B_MAX_K`].
 const KERNEL_STRIDED_B_MAX_N: usize = 32;
 
 /// `c = a · b` with `c` contiguous column-major.
 ///
-/// When every dimension exceeds [`SMALL_DIM`] this is nalgebra's `gemm`, which for `f32` and
-/// `f64` (the only [`CriticScalar`]s) hands the strided operands to `matrixmultiply`'s packed
-/// kernels, so transposed views cost nothing. Otherwise (a thin product, e.g. a first layer
-/// with ≤ 5 inputs) a plain triple loop.
-fn matmul<T: CriticScalar>(c: &mut [T], a: Op<'_, T>, b: Op<'_, T>) -> Result<()> {
+/// When every dimension exceeds [`SMALL_DIM`] this is the critic's kernel for `f32` on
+/// AVX-512 ([`crate::simd::gemm_packed_f32`]) and otherwise nalgebra's `gemm`, which for `f32`
+/// and `f64` (the only [`CriticScalar`]s) hands the strided operands to `matrixmultiply`'s
+/// packed kernels, so transposed views cost nothing; both give the same numbers. Otherwise (a
+/// thin product, e.g. a first layer with ≤ 5 inputs) a plain triple loop.
+fn matmul<T: CriticScalar>(
+    c: &mut [T],
+    a: Op<'_, T>,
+    b: Op<'_, T>,
+    pack: Option<&mut Pack<T>>,
+) -> Result<()> {
     let (m, k, n) = (a.rows, a.cols, b.cols);
     if b.rows != k || !a.fits() || !b.fits() {
         return Err(scratch_error(k, b.rows));
     }
     check_len("critic scratch", m * n, c.len())?;
     if m > SMALL_DIM && n > SMALL_DIM && k > SMALL_DIM {
-        // `A` in place, no packing, the same numbers as `matrixmultiply` (f32 on AVX-512).
-        if a.rs == 1
-            && (b.rs == 1 || k <= KERNEL_STRIDED_B_MAX_K || n <= KERNEL_STRIDED_B_MAX_N)
-            && T::gemm_kernel(c, m, n, k, a.data, a.cs, b.data, b.rs, b.cs)
-        {
+        // The critic's kernel, the same numbers as `matrixmultiply` (f32 on AVX-512): a
+        // column-major `A` in place, a row-major one (`Wᵀ` as a view) copied column-major
+        // first, and likewise `B` where the kernel reads it strided more slowly than copied.
+        let strided_b = crate::simd::StridedB {
+            k_max: KERNEL_STRIDED_B_MAX_K,
+            n_max: KERNEL_STRIDED_B_MAX_N,
+        };
+        if T::gemm_kernel(
+            c,
+            (m, n, k),
+            (a.data, a.rs, a.cs),
+            (b.data, b.rs, b.cs),
+            strided_b,
+            pack.map(Pack::bufs),
+        ) {
             return Ok(());
         }
         let av = DMatrixView::from_slice_with_strides(a.data, m, k, a.rs, a.cs);
@@ -925,13 +988,41 @@ fn par_blocks<A: Send>(
         .par_chunks_mut(len)
         .enumerate()
         .map(|(b, part)| f(b * block, part).err().map(|e| (b, e)))
-        .reduce(
-            || None,
-            |a, b| match (a, b) {
-                (Some(a), Some(b)) => Some(if a.0 <= b.0 { a } else { b }),
-                (a, b) => a.or(b),
-            },
-        );
+        .reduce(|| None, earlier_error);
+    first_error.map_or(Ok(()), |(_, e)| Err(e))
+}
+
+/// Of two parts' errors (with their part numbers), the lower part's: the error a serial run
+/// would have met first.
+fn earlier_error(a: Option<(usize, Error)>, b: Option<(usize, Error)>) -> Option<(usize, Error)> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(if a.0 <= b.0 { a } else { b }),
+        (a, b) => a.or(b),
+    }
+}
+
+/// [`par_blocks`] that also hands each part its own [`Pack`] (`None` when there are fewer packs
+/// than parts, e.g. where the SIMD kernels do not run: the products then need no copies).
+fn par_blocks_packed<A: Send, T: Send>(
+    out: &mut [A],
+    stride: usize,
+    block: usize,
+    packs: &mut [Pack<T>],
+    f: impl Fn(usize, &mut [A], Option<&mut Pack<T>>) -> Result<()> + Sync,
+) -> Result<()> {
+    let len = block * stride;
+    if len == 0 || len >= out.len() {
+        return f(0, out, packs.first_mut());
+    }
+    if out.len().div_ceil(len) > packs.len() {
+        return par_blocks(out, stride, block, |j0, part| f(j0, part, None));
+    }
+    let first_error = out
+        .par_chunks_mut(len)
+        .zip(packs.par_iter_mut())
+        .enumerate()
+        .map(|(b, (part, pack))| f(b * block, part, Some(pack)).err().map(|e| (b, e)))
+        .reduce(|| None, earlier_error);
     first_error.map_or(Ok(()), |(_, e)| Err(e))
 }
 
@@ -1004,6 +1095,7 @@ fn forward<T: CriticScalar>(
                 part,
                 Op::col_major(w, fo, fi),
                 Op::col_major(sub(a_in, c0 * fi, nb * fi)?, fi, nb),
+                None,
             )?;
             bias_tanh(part, b);
             Ok(())
@@ -1040,6 +1132,7 @@ fn backward<T: CriticScalar>(
     delta: &mut [Vec<T>; 2],
     grad: &mut [T],
     row_blocks: &mut [T],
+    packs: &mut [Pack<T>],
     mut wt: Option<&mut [T]>,
     mut fused: Option<&mut FusedStep<'_, T>>,
     n: usize,
@@ -1124,7 +1217,7 @@ fn backward<T: CriticScalar>(
         if fuse {
             // Below, after Wᵀ δ.
         } else if cols_block < fi || rows_block == fo {
-            par_blocks(gw, fo, cols_block, |j0, part| {
+            par_blocks_packed(gw, fo, cols_block, packs, |j0, part, pack| {
                 let nj = part.len() / fo;
                 let at = Op {
                     data: a_in.get(j0..).unwrap_or(&[]),
@@ -1133,11 +1226,11 @@ fn backward<T: CriticScalar>(
                     rs: fi,
                     cs: 1,
                 };
-                matmul(part, Op::col_major(d, fo, n), at)
+                matmul(part, Op::col_major(d, fo, n), at, pack)
             })?;
         } else {
             let blocks = sub_mut(row_blocks, 0, fo * fi)?;
-            par_blocks(blocks, fi, rows_block, |i0, part| {
+            par_blocks_packed(blocks, fi, rows_block, packs, |i0, part, pack| {
                 let mi = part.len() / fi;
                 let rows = Op {
                     data: d.get(i0..).unwrap_or(&[]),
@@ -1146,7 +1239,7 @@ fn backward<T: CriticScalar>(
                     rs: 1,
                     cs: fo,
                 };
-                matmul(part, rows, Op::col_major(a_in, fi, n).t())
+                matmul(part, rows, Op::col_major(a_in, fi, n).t(), pack)
             })?;
             for (b, part) in blocks.chunks(rows_block * fi).enumerate() {
                 let (i0, mi) = (b * rows_block, part.len() / fi);
@@ -1166,18 +1259,25 @@ fn backward<T: CriticScalar>(
                 Some(wt) => Op::col_major(sub(wt, layer.w, layer.w_len())?, fi, fo),
                 None => Op::col_major(sub(params, layer.w, layer.w_len())?, fo, fi).t(),
             };
-            par_blocks(sub_mut(d_next, 0, fi * n)?, fi, cb, |c0, part| {
-                let nb = part.len() / fi;
-                matmul(
-                    part,
-                    wt_op,
-                    Op::col_major(sub(d, c0 * fo, nb * fo)?, fo, nb),
-                )?;
-                for (o, &a) in part.iter_mut().zip(sub(a_in, c0 * fi, nb * fi)?) {
-                    *o *= T::one() - a * a;
-                }
-                Ok(())
-            })?;
+            par_blocks_packed(
+                sub_mut(d_next, 0, fi * n)?,
+                fi,
+                cb,
+                packs,
+                |c0, part, pack| {
+                    let nb = part.len() / fi;
+                    matmul(
+                        part,
+                        wt_op,
+                        Op::col_major(sub(d, c0 * fo, nb * fo)?, fo, nb),
+                        pack,
+                    )?;
+                    for (o, &a) in part.iter_mut().zip(sub(a_in, c0 * fi, nb * fi)?) {
+                        *o *= T::one() - a * a;
+                    }
+                    Ok(())
+                },
+            )?;
         }
         if let (true, Some(f), Some(wt)) = (fuse, fused.as_deref_mut(), wt.as_deref_mut()) {
             let len = layer.w_len();
@@ -1359,6 +1459,7 @@ struct ColumnsPart<'a, T> {
     out: &'a mut [T],
     dv: &'a mut [T],
     resid: &'a mut [f64],
+    pack: Option<&'a mut Pack<T>>,
 }
 
 fn slot<'s, T>(slots: &'s mut [Option<&mut [T]>], l: usize) -> Result<&'s mut [T]> {
@@ -1396,7 +1497,12 @@ fn columns_phase<T: CriticScalar>(
         let a_out = slot(rest, 0)?;
         let w = sub(params, layer.w, layer.w_len())?;
         let b = sub(params, layer.w + layer.w_len(), fo)?;
-        matmul(a_out, Op::col_major(w, fo, fi), Op::col_major(a_in, fi, nb))?;
+        matmul(
+            a_out,
+            Op::col_major(w, fo, fi),
+            Op::col_major(a_in, fi, nb),
+            None,
+        )?;
         bias_tanh(a_out, b);
     }
     let fi = last.fan_in;
@@ -1446,7 +1552,12 @@ fn columns_phase<T: CriticScalar>(
         let (below, above) = job.deltas.split_at_mut(l);
         let d_in = slot(above, 0)?;
         let d_out = slot(below, l - 1)?;
-        matmul(d_out, wt_op, Op::col_major(d_in, fo, nb))?;
+        matmul(
+            d_out,
+            wt_op,
+            Op::col_major(d_in, fo, nb),
+            job.pack.as_deref_mut(),
+        )?;
         let a = slot(&mut job.acts, l - 1)?;
         for (o, &a) in d_out.iter_mut().zip(a.iter()) {
             *o *= T::one() - a * a;
@@ -1464,6 +1575,7 @@ struct PiecesPart<'a, T> {
     g: [Option<&'a mut [T]>; PARTS_MAX_PIECES],
     rows: [Option<crate::simd::TransposeRows<'a, T>>; PARTS_MAX_HIDDEN],
     q: usize,
+    pack: Option<&'a mut Pack<T>>,
 }
 
 /// Piece `k` of a part's slots, taken out.
@@ -1549,7 +1661,7 @@ fn pieces_phase<T: CriticScalar>(
                         rs: fi,
                         cs: 1,
                     };
-                    matmul(g, Op::col_major(d, fo, n), at)?;
+                    matmul(g, Op::col_major(d, fo, n), at, job.pack.as_deref_mut())?;
                 }
             } else {
                 column_sum(g, d, fo, first);
@@ -1784,6 +1896,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             row_blocks,
             wt,
             mats,
+            packs,
             ..
         } = &mut self.scratch;
         load_batch(x, tb, obs, targets, idx, d)?;
@@ -1823,6 +1936,7 @@ impl<T: CriticScalar> MlpCritic<T> {
                 delta,
                 grad,
                 row_blocks,
+                packs,
                 wt,
                 None,
                 n,
@@ -1849,6 +1963,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             delta,
             grad,
             row_blocks,
+            packs,
             wt.as_deref_mut(),
             first.map(|_| &mut fused),
             n,
@@ -1920,6 +2035,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             deltas,
             dv,
             resid,
+            packs,
             ..
         } = scratch;
         load_batch(x, tb, obs, targets, idx, *obs_dim)?;
@@ -1935,6 +2051,7 @@ impl<T: CriticScalar> MlpCritic<T> {
                 .chunks_mut(cb)
                 .zip(sub_mut(dv, 0, n)?.chunks_mut(cb))
                 .zip(sub_mut(resid, 0, n)?.chunks_mut(cb));
+            let mut part_packs = packs.iter_mut();
             for (q, ((o, d), r)) in cols.enumerate().take(MAX_LANES) {
                 if let (Some(job), Some(a), Some(ds)) =
                     (jobs.get_mut(q), a_slots.get_mut(q), d_slots.get_mut(q))
@@ -1947,6 +2064,7 @@ impl<T: CriticScalar> MlpCritic<T> {
                         out: o,
                         dv: d,
                         resid: r,
+                        pack: part_packs.next(),
                     });
                 }
             }
@@ -2010,6 +2128,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             }
         }
         let mut jobs: [Option<PiecesPart<'_, T>>; MAX_LANES] = std::array::from_fn(|_| None);
+        let mut part_packs = packs.iter_mut();
         for (q, job) in jobs.iter_mut().enumerate().take(parts) {
             if let (Some(p), Some(m), Some(v), Some(g), Some(r)) = (
                 ps.get_mut(q),
@@ -2025,6 +2144,7 @@ impl<T: CriticScalar> MlpCritic<T> {
                     g: std::mem::take(g),
                     rows: std::mem::take(r),
                     q,
+                    pack: part_packs.next(),
                 });
             }
         }
@@ -2193,6 +2313,11 @@ impl<T: CriticScalar> MlpCritic<T> {
         let pieces = plan_pieces(&self.layers, lanes);
         if parts {
             self.scratch.ensure_parts(&self.layers, batch);
+        }
+        if simd {
+            // Room for the operands the kernel copies (a wide minibatch's `Wᵀ` and `Aᵀ`).
+            self.scratch
+                .ensure_packs(&self.layers, self.obs_dim, batch, lanes.max(1));
         }
         for _ in 0..self.config.epochs {
             // Fisher–Yates.
@@ -2403,6 +2528,7 @@ mod tests {
             &mut c,
             Op::col_major(&a, k, m).t(),
             Op::col_major(&b, n, k).t(),
+            None,
         )
         .unwrap();
         for j in 0..n {
@@ -2417,6 +2543,7 @@ mod tests {
             &mut c2,
             Op::col_major(&a[..m * 3], m, 3),
             Op::col_major(&b[..3 * n], 3, n),
+            None,
         )
         .unwrap();
         for j in 0..n {
@@ -2430,7 +2557,8 @@ mod tests {
             matmul(
                 &mut c2,
                 Op::col_major(&a, m, k),
-                Op::col_major(&b, k + 1, n - 1)
+                Op::col_major(&b, k + 1, n - 1),
+                None,
             )
             .is_err()
         );
@@ -2438,7 +2566,8 @@ mod tests {
             matmul(
                 &mut c2[..5],
                 Op::col_major(&a, m, k),
-                Op::col_major(&b, k, n)
+                Op::col_major(&b, k, n),
+                None,
             )
             .is_err()
         );

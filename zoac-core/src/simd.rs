@@ -138,25 +138,115 @@ pub fn gemm_f32(
 /// moves values, so the product's numbers do not change). Returns `false` (nothing written)
 /// when the kernel cannot run here or a slice is too short.
 pub fn transpose_f32(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) -> bool {
-    if !available() {
+    transpose_ld_f32(src, rows, cols, rows, dst)
+}
+
+/// [`transpose_f32`] of a column-major `rows × cols` matrix whose columns start `ld ≥ rows`
+/// elements apart (`src[i + j·ld]` = `S(i, j)`): a block of rows of a larger matrix.
+fn transpose_ld_f32(src: &[f32], rows: usize, cols: usize, ld: usize, dst: &mut [f32]) -> bool {
+    if !available() || ld < rows {
         return false;
     }
     let Some(len) = rows.checked_mul(cols) else {
         return false;
     };
-    if src.len() < len || dst.len() < len {
+    // The last element read: `(rows − 1) + (cols − 1)·ld`.
+    let src_ok = len == 0
+        || (cols - 1)
+            .checked_mul(ld)
+            .and_then(|x| x.checked_add(rows - 1))
+            .is_some_and(|last| last < src.len());
+    if !src_ok || dst.len() < len {
         return false;
     }
     #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: AVX-512 F is present and both slices hold `rows · cols` elements.
-        unsafe { x86::transpose(src, rows, cols, dst) };
+        // SAFETY: AVX-512 F is present, `src` holds every `S(i, j)` at `i + j·ld` (just
+        // checked) and `dst` holds `rows · cols` elements.
+        unsafe { x86::transpose(src, rows, cols, ld, dst) };
         true
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         false
     }
+}
+
+/// Where [`gemm_packed_f32`] reads `B` in place rather than packing it, although it is
+/// strided by rows: an inner dimension up to `k_max` or at most `n_max` columns.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StridedB {
+    /// See above.
+    pub k_max: usize,
+    /// See above.
+    pub n_max: usize,
+}
+
+/// `c = a · b` for operands with any unit-stride layout, `c` contiguous column-major `m × n`:
+/// `A(i, p)` = `a[i·rsa + p·csa]`, `B(p, j)` = `b[p·rsb + j·csb]`. An `A` that is row-major
+/// (`rsa ≠ 1`, `csa = 1`, e.g. `Wᵀ` as a view of `W`) is first copied column-major into
+/// `packs.0`, and so is a `B` strided by rows (`rsb ≠ 1`, `csb = 1`, e.g. `Aᵀ` in `δ Aᵀ`) into
+/// `packs.1` unless `strided_b` says the kernel reads it as fast in place; then [`gemm_f32`]
+/// runs. Copies move values, so the numbers are [`gemm_f32`]'s, that is `matrixmultiply`'s,
+/// bit for bit, without `matrixmultiply`'s packing buffer allocated per product. The buffers
+/// are the caller's (grown here only if too short), so that a warm caller allocates nothing;
+/// without them (`None`) only products that need no copy run.
+///
+/// Returns `false` (nothing written) when the kernel cannot run here, an operand has no unit
+/// stride or does not cover its elements, or a copy is needed without buffers; the caller then
+/// takes the portable path.
+pub(crate) fn gemm_packed_f32(
+    c: &mut [f32],
+    (m, n, k): (usize, usize, usize),
+    (a, rsa, csa): (&[f32], usize, usize),
+    (b, rsb, csb): (&[f32], usize, usize),
+    strided_b: StridedB,
+    packs: Option<(&mut Vec<f32>, &mut Vec<f32>)>,
+) -> bool {
+    if !available() || m == 0 || n == 0 || k == 0 {
+        return false;
+    }
+    let pack_a = rsa != 1;
+    let pack_b = rsb != 1 && k > strided_b.k_max && n > strided_b.n_max;
+    if (pack_a && csa != 1) || (pack_b && csb != 1) {
+        return false;
+    }
+    if !pack_a && !pack_b {
+        return gemm_f32(c, m, n, k, a, csa, b, rsb, csb);
+    }
+    let Some((pa, pb)) = packs else {
+        return false;
+    };
+    let (Some(mk), Some(kn)) = (m.checked_mul(k), k.checked_mul(n)) else {
+        return false;
+    };
+    // `A` row-major: its rows are the columns of a column-major `k × m` matrix with leading
+    // dimension `rsa`; transposed, it is column-major `m × k`.
+    let (a_op, lda): (&[f32], usize) = if pack_a {
+        if pa.len() < mk {
+            pa.resize(mk, 0.0);
+        }
+        if !transpose_ld_f32(a, k, m, rsa, pa) {
+            return false;
+        }
+        (&pa[..], m)
+    } else {
+        (a, csa)
+    };
+    // `B` strided by rows: a column-major `n × k` matrix with leading dimension `rsb`;
+    // transposed, column-major `k × n`.
+    let (b_op, rs, cs): (&[f32], usize, usize) = if pack_b {
+        if pb.len() < kn {
+            pb.resize(kn, 0.0);
+        }
+        if !transpose_ld_f32(b, n, k, rsb, pb) {
+            return false;
+        }
+        (&pb[..], 1, k)
+    } else {
+        (b, rsb, csb)
+    };
+    gemm_f32(c, m, n, k, a_op, lda, b_op, rs, cs)
 }
 
 /// The constants of one Adam step (as `optim`'s element-wise update uses them).
@@ -661,24 +751,18 @@ mod x86 {
     }
 
     /// The 16 × 16 block at rows `i0 ..`, columns `j0 ..` of the column-major `rows × cols`
-    /// matrix at `sp`, written transposed to `dp` (column-major `cols × rows`).
+    /// matrix at `sp` (leading dimension `ld`), written transposed to `dp` (column-major
+    /// `cols × rows`).
     ///
     /// # Safety
     /// AVX-512 F must be present; `i0 + 16 ≤ rows`, `j0 + 16 ≤ cols`, both matrices in bounds.
     #[inline]
     #[target_feature(enable = "avx512f")]
-    unsafe fn block16(
-        sp: *const f32,
-        rows: usize,
-        cols: usize,
-        i0: usize,
-        j0: usize,
-        dp: *mut f32,
-    ) {
+    unsafe fn block16(sp: *const f32, ld: usize, cols: usize, i0: usize, j0: usize, dp: *mut f32) {
         let mut r = [_mm512_setzero_ps(); 16];
         for (q, x) in r.iter_mut().enumerate() {
             // SAFETY: row `i0 ..` of column `j0 + q`, in bounds by the contract.
-            *x = unsafe { _mm512_loadu_ps(sp.add(i0 + (j0 + q) * rows)) };
+            *x = unsafe { _mm512_loadu_ps(sp.add(i0 + (j0 + q) * ld)) };
         }
         transpose16(&mut r);
         for (q, x) in r.iter().enumerate() {
@@ -690,14 +774,21 @@ mod x86 {
     /// Rows and columns of a cache block of [`transpose`].
     const TR_BLOCK: usize = 32;
 
-    /// See [`super::transpose_f32`].
+    /// See [`super::transpose_f32`]; column `j` of the source starts at `src[j·ld]`.
     ///
     /// # Safety
-    /// AVX-512 F must be present; `src.len()` and `dst.len()` at least `rows · cols`. Full
-    /// 16 × 16 blocks read columns `j0 .. j0 + 16` at rows `i0 .. i0 + 16` (`i0 + 16 ≤ rows`,
-    /// `j0 + 16 ≤ cols`) and write the mirrored block; the edges go element by element.
+    /// AVX-512 F must be present; `ld ≥ rows`, `(rows − 1) + (cols − 1)·ld < src.len()` and
+    /// `dst.len() ≥ rows · cols`. Full 16 × 16 blocks read columns `j0 .. j0 + 16` at rows
+    /// `i0 .. i0 + 16` (`i0 + 16 ≤ rows`, `j0 + 16 ≤ cols`) and write the mirrored block; the
+    /// edges go element by element.
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) {
+    pub(super) unsafe fn transpose(
+        src: &[f32],
+        rows: usize,
+        cols: usize,
+        ld: usize,
+        dst: &mut [f32],
+    ) {
         let (sp, dp) = (src.as_ptr(), dst.as_mut_ptr());
         let (rb, cb) = (rows - rows % 16, cols - cols % 16);
         // 16 × 16 register blocks, row blocks outer, in 32 × 32 cache blocks: 256 × 256 took
@@ -708,7 +799,7 @@ mod x86 {
                 for i0 in (ib..rb.min(ib + TR_BLOCK)).step_by(16) {
                     for j0 in (jb..cb.min(jb + TR_BLOCK)).step_by(16) {
                         // SAFETY: a full block inside both matrices (see the contract).
-                        unsafe { block16(sp, rows, cols, i0, j0, dp) };
+                        unsafe { block16(sp, ld, cols, i0, j0, dp) };
                     }
                 }
             }
@@ -718,7 +809,7 @@ mod x86 {
             let from = if j < cb { rb } else { 0 };
             for i in from..rows {
                 // SAFETY: `i < rows`, `j < cols`.
-                unsafe { *dp.add(j + i * cols) = *sp.add(i + j * rows) };
+                unsafe { *dp.add(j + i * cols) = *sp.add(i + j * ld) };
             }
         }
     }
@@ -1119,6 +1210,14 @@ mod tests {
             .collect()
     }
 
+    /// How many elements of `got` differ from `want` in any bit.
+    fn bits_differ(want: &[f32], got: &[f32]) -> usize {
+        want.iter()
+            .zip(got)
+            .filter(|(x, y)| x.to_bits() != y.to_bits())
+            .count()
+    }
+
     /// `matrixmultiply` through nalgebra, as the critic's portable path calls it.
     #[allow(clippy::too_many_arguments)]
     fn reference(
@@ -1176,11 +1275,7 @@ mod tests {
                 let want = reference(m, n, k, &a, (1, m), &b, rsb, csb);
                 let mut got = vec![f32::NAN; m * n];
                 assert!(gemm_f32(&mut got, m, n, k, &a, m, &b, rsb, csb));
-                let bad = want
-                    .iter()
-                    .zip(&got)
-                    .filter(|(x, y)| x.to_bits() != y.to_bits())
-                    .count();
+                let bad = bits_differ(&want, &got);
                 assert_eq!(
                     bad, 0,
                     "{m}×{k}×{n}, B strides ({rsb}, {csb}): {bad} differ"
@@ -1198,6 +1293,94 @@ mod tests {
                     .all(|(x, y)| x.to_bits() == y.to_bits())
             );
         }
+    }
+
+    /// `A` and its (row, column) strides, then `B` and its.
+    type Operands<'a> = (&'a [f32], (usize, usize), &'a [f32], (usize, usize));
+
+    /// The packed product against `matrixmultiply` on the layouts the critic hands it: a
+    /// row-major `A` (`Wᵀ` as a view of `W`, also a block of its rows), a `B` strided by rows
+    /// (`Aᵀ` in `δ Aᵀ`, also a block of the activations' rows, leading dimension > columns),
+    /// both, inner dimensions over one `KC` block, and edges that leave partial 16 × 16 blocks.
+    /// Run twice per shape with the same buffers, so the second call reuses (and must not be
+    /// misled by) grown buffers.
+    #[test]
+    fn packed_gemm_equals_matrixmultiply_bit_for_bit() {
+        if skip_without_avx512() {
+            return;
+        }
+        // (m, k, n, extra leading dimension of A's rows, of B's rows)
+        let shapes: &[(usize, usize, usize, usize, usize)] = &[
+            (256, 256, 320, 0, 0),
+            (256, 320, 256, 0, 0),
+            (256, 1463, 256, 0, 0),
+            (256, 256, 1463, 0, 0),
+            (256, 1463, 128, 0, 128),
+            (128, 256, 350, 128, 0),
+            (33, 300, 70, 5, 9),
+            (17, 65, 33, 0, 1),
+            (250, 513, 47, 3, 0),
+        ];
+        let strided_b = StridedB {
+            k_max: 64,
+            n_max: 32,
+        };
+        let (mut pa, mut pb) = (Vec::new(), Vec::new());
+        for (t, &(m, k, n, xa, xb)) in shapes.iter().enumerate() {
+            // A row-major: A(i, p) at i·(k + xa) + p.
+            let rsa = k + xa;
+            let a = values(m * rsa, 5 * t as u64 + 1);
+            // B strided by rows: B(p, j) at p·(n + xb) + j.
+            let rsb = n + xb;
+            let b = values(k * rsb, 5 * t as u64 + 2);
+            let a_col = values(m * k, 5 * t as u64 + 3);
+            let b_col = values(k * n, 5 * t as u64 + 4);
+            let cases: [Operands<'_>; 3] = [
+                (&a, (rsa, 1), &b_col, (1, k)),
+                (&a_col, (1, m), &b, (rsb, 1)),
+                (&a, (rsa, 1), &b, (rsb, 1)),
+            ];
+            for (a, (rsa, csa), b, (rsb, csb)) in cases {
+                let want = reference(m, n, k, a, (rsa, csa), b, rsb, csb);
+                for round in 0..2 {
+                    let mut got = vec![f32::NAN; m * n];
+                    assert!(gemm_packed_f32(
+                        &mut got,
+                        (m, n, k),
+                        (a, rsa, csa),
+                        (b, rsb, csb),
+                        strided_b,
+                        Some((&mut pa, &mut pb)),
+                    ));
+                    let bad = bits_differ(&want, &got);
+                    assert_eq!(
+                        bad, 0,
+                        "{m}×{k}×{n}, A strides ({rsa}, {csa}), B strides ({rsb}, {csb}), round {round}: {bad} differ"
+                    );
+                }
+            }
+        }
+        // No unit stride, an operand too short, or a copy needed without buffers: refused,
+        // nothing written.
+        let a = values(64 * 64 * 2, 1);
+        let mut c = vec![7.0; 64 * 64];
+        for (a_op, packs) in [
+            ((&a[..], 2, 128), true),
+            ((&a[..100], 64, 1), true),
+            ((&a[..], 64, 1), false),
+        ] {
+            let packs = packs.then_some((&mut pa, &mut pb));
+            let b_op = (&a[..], 1, 64);
+            assert!(!gemm_packed_f32(
+                &mut c,
+                (64, 64, 64),
+                a_op,
+                b_op,
+                strided_b,
+                packs
+            ));
+        }
+        assert!(c.iter().all(|&x| x == 7.0));
     }
 
     #[test]

@@ -5,11 +5,10 @@
 //!
 //! The one allocation left is inside `matrixmultiply` (behind nalgebra's `gemm`): it allocates
 //! its packing buffer once per product. The test counts those products exactly, so any
-//! allocation by the critic itself still fails it. On a CPU with AVX-512 the critic's own
-//! kernel (no allocation) takes the products whose `A` is column-major and whose `B` is either
-//! column-major or read transposed with an inner dimension ≤ 64 or ≤ 32 columns, and with
-//! minibatches of at most 256 rows the critic keeps `Wᵀ` copies, so that the whole fit runs
-//! on its kernels: nothing is allocated at all. The counts say which.
+//! allocation by the critic itself still fails it. On a CPU with AVX-512 every `f32` product
+//! with no dimension ≤ 5 goes to the critic's own kernel, which copies a row-major operand
+//! into scratch of the critic's own (one per part of a pass, sized before the fit) instead:
+//! nothing is allocated at all, at any minibatch size. Without AVX-512, and for `f64`, the counts say which products remain.
 #![allow(clippy::unwrap_used)]
 
 mod common;
@@ -96,15 +95,17 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
         // The paper's critic: per step the two forward products, ∂W for both hidden layers
         // and Wᵀδ into the first one; per values chunk, and per padded row, the two forward
         // products. With the kernel, at 234 and 34 rows: ∂W of the second layer by the fused
-        // kernel and Wᵀδ reading the critic's `Wᵀ` copy: nothing. At 350 rows (no copies:
-        // wider than 256) ∂W of the second layer (transposed B, inner dimension 350, 256
-        // columns) and Wᵀδ (row-major A).
+        // kernel and Wᵀδ reading the critic's `Wᵀ` copy; at 350 rows (no copies: wider than
+        // 256) ∂W of the second layer with `Aᵀ` and Wᵀδ with `Wᵀ` copied into the critic's
+        // scratch: nothing either way.
         if k {
             check::<f32>(11, vec![256, 256], 3, (0, 0), 0, 0);
-            check::<f32>(11, vec![256, 256], 2, (2, 0), 0, 0);
+            check::<f32>(11, vec![256, 256], 2, (0, 0), 0, 0);
         } else {
             check::<f32>(11, vec![256, 256], 3, (5, 5), 2, 2);
         }
+        // `f64` has no kernel: the paper's critic counts its `matrixmultiply` products.
+        check::<f64>(11, vec![256, 256], 3, (5, 5), 2, 2);
         // Thin layers (every product through the plain loop): nothing at all. f64 too.
         check::<f64>(3, vec![4, 5], 3, (0, 0), 0, 0);
         check::<f32>(2, vec![], 3, (0, 0), 0, 0);
@@ -116,14 +117,15 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
         // fused kernel on each part's columns, Wᵀδ on each part's samples from the `Wᵀ` copy,
         // ∂W of the first layer, taken whole by one part, by the kernel (11 columns): nothing;
         // nothing at 34 (one thread, as above) nor at 50 (the pool, as at 234). At 350 rows
-        // (no copies) ∂W of the second layer and Wᵀδ, one product per part. A padded row of 6
-        // samples is not split.
+        // (no copies) each part copies its operands into its own scratch, as on one thread:
+        // nothing. A padded row of 6 samples is not split.
         if k {
             check::<f32>(11, vec![256, 256], 3, (0, 0), 0, 0);
-            check::<f32>(11, vec![256, 256], 2, (2 + 2, 0), 0, 0);
+            check::<f32>(11, vec![256, 256], 2, (0, 0), 0, 0);
         } else {
             check::<f32>(11, vec![256, 256], 3, (2 + 2 + 2 + 2 + 2, 5), 4, 2);
         }
+        check::<f64>(11, vec![256, 256], 3, (2 + 2 + 2 + 2 + 2, 5), 4, 2);
         check::<f64>(3, vec![4, 5], 3, (0, 0), 0, 0);
         check::<f32>(2, vec![], 3, (0, 0), 0, 0);
     });

@@ -22,10 +22,9 @@ fn per_iteration(threads: usize, workers: usize, warm: usize, iters: usize) -> V
     config.eval_every = 0;
     if let Algorithm::Zoac(z) = &mut config.algorithm {
         z.workers = workers;
-        // Minibatches of at most 64 rows (well under 256), so the critic keeps its `Wᵀ`
-        // copies and every product goes to its own kernel where AVX-512 is present (wider
-        // than 256 rows they take `matrixmultiply`, which allocates a packing buffer per
-        // product; see `critic_no_alloc.rs`).
+        // Minibatches of at most 64 rows. Where AVX-512 is present every product goes to the
+        // critic's own kernel, which allocates nothing at any size (without it,
+        // `matrixmultiply` allocates a packing buffer per product; see `critic_no_alloc.rs`).
         z.critic.minibatches = workers * 2;
     }
     on_counted_pool(threads, || {
