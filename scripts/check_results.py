@@ -193,6 +193,7 @@ def check_seed_subsets(lines, root, errors):
     hopper = dict(hopper_settings(root))
     hopper30 = dict(hopper_settings(root, range(30)))
     hopper40 = dict(hopper_settings(root, range(40)))
+    hopper60 = dict(hopper_settings(root, range(60)))
     # The default HalfCheetah config's rows, by five seeds.
     halfcheetah = [(sub, "zoac-linear-halfcheetah", range(k, k + 5))
                    for sub, k in (("table1", 0), ("seeds5-9", 5), ("seeds10-14", 10), ("seeds15-19", 15))]
@@ -211,6 +212,8 @@ def check_seed_subsets(lines, root, errors):
             ("Hopper-v5, seeds 30–39 added (thirty-second session)", 3300, "hopper", hopper40["default"]),
             ("Hopper-v5, n = 8, N = 10 and advantages after the fit, seeds 30–39 added (thirty-second session)", 3300,
              "hopper", hopper40["n8N10H16-aaf"]),
+            ("Hopper-v5, n = 8, N = 10 and advantages after the fit, seeds 40–59 added (thirty-third session)", 3300,
+             "hopper", hopper60["n8N10H16-aaf"]),
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", seed_files(root, *halfcheetah[:3])),
             ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
              seed_files(root, *halfcheetah)),
