@@ -17,8 +17,8 @@
 //! CPU with AVX-512, through the crate's own kernel (every product with no dimension ≤ 5),
 //! which reads a column-major `A` in place instead of packing it (`Wᵀ δ` reads a kept copy of
 //! `Wᵀ` for minibatches of at most 256 rows; a row-major operand is otherwise copied into
-//! scratch of the critic's, sized before the fit, never allocated per product) and gives the same numbers bit for
-//! bit (`zoac_core::simd`; `ZOAC_SIMD=0` turns it off).
+//! scratch of the critic's, sized before the fit, never allocated per product) and gives the
+//! same numbers bit for bit (`zoac_core::simd`; `ZOAC_SIMD=0` turns it off).
 //! Products with a dimension ≤ 5 (e.g. a first layer over 3 observations) take a plain loop
 //! instead, because nalgebra's non-`matrixmultiply` fallback mishandles strided operands. The
 //! scalar output layer is done by hand (dot products and axpys).
@@ -571,10 +571,10 @@ fn portable_fit_for_tests() -> bool {
 /// refreshes them takes at most [`crate::simd::KC`] samples. Since the copies are written by
 /// the Adam pass itself they pay off at the batches measured up to that (HalfCheetah's 107
 /// rows and the neural configs' 214: the one-thread fit faster in 7 of 8 rounds, by 12–15 % on
-/// the means; docs/performance.md), and with them
-/// no product of the fit copies an operand. (It was 64, from a measurement made when
-/// refreshing the copies was a pass of its own.) Wider minibatches (Ant's 1463) copy `Wᵀ`
-/// into a [`Pack`] for each `Wᵀ δ` ([`crate::simd::gemm_packed_f32`]).
+/// the means; docs/performance.md), and with them no product of the fit copies an operand.
+/// (It was 64, from a measurement made when refreshing the copies was a pass of its own.)
+/// Wider minibatches (Ant's 1463) copy `Wᵀ` into a [`Pack`] for each `Wᵀ δ`
+/// ([`crate::simd::gemm_packed_f32`]).
 const WT_MAX_BATCH: usize = crate::simd::KC;
 
 /// Offset of `Wᵀ` in `Scratch::wt` (so that it does not share 4 KiB-aliased addresses with `W`).
