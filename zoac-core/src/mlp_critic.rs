@@ -147,7 +147,7 @@ pub(crate) const TANH_POLY: [f32; 7] = [
 #[allow(private_interfaces)]
 mod sealed {
     use crate::optim::AdamKernel;
-    use crate::simd::{AdamStep, StridedB, TransposeRows};
+    use crate::simd::{AdamStep, TransposeRows};
 
     /// Only `f32` and `f64`.
     pub trait Sealed: Sized {
@@ -159,7 +159,6 @@ mod sealed {
             _dims: (usize, usize, usize),
             _a: (&[Self], usize, usize),
             _b: (&[Self], usize, usize),
-            _strided_b: StridedB,
             _packs: Option<(&mut Vec<Self>, &mut Vec<Self>)>,
         ) -> bool {
             false
@@ -236,10 +235,9 @@ mod sealed {
             dims: (usize, usize, usize),
             a: (&[f32], usize, usize),
             b: (&[f32], usize, usize),
-            strided_b: StridedB,
             packs: Option<(&mut Vec<f32>, &mut Vec<f32>)>,
         ) -> bool {
-            crate::simd::gemm_packed_f32(c, dims, a, b, strided_b, packs)
+            crate::simd::gemm_packed_f32(c, dims, a, b, packs)
         }
 
         fn transpose_kernel(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) -> bool {
@@ -791,17 +789,6 @@ impl<'a, T> Op<'a, T> {
 /// fallback mishandles strided operands), so such products take the plain loop instead.
 const SMALL_DIM: usize = 5;
 
-/// A `B` operand read transposed (`B(p, j)` strided by rows, as in `δ Aᵀ`) is read in place by
-/// the SIMD kernel only with an inner dimension up to this or at most
-/// [`KERNEL_STRIDED_B_MAX_N`] columns: otherwise it is first copied column-major, as
-/// `matrixmultiply` packs it (reading it strided, the kernel ran 256 × 107 × 256 at 0.95× and
-/// 256 × 320 × 256 at 0.82× `matrixmultiply`'s speed, `cargo bench -p zoac-core --bench
-/// critic`, part (d), while 256 × 20 × 256 was even and the thin 256 × k × 11 of a first layer
-/// 2.4× faster at any k).
-const KERNEL_STRIDED_B_MAX_K: usize = 64;
-/// See [`KERNEL_STRIDED_B_MAX_K`].
-const KERNEL_STRIDED_B_MAX_N: usize = 32;
-
 /// `c = a · b` with `c` contiguous column-major.
 ///
 /// When every dimension exceeds [`SMALL_DIM`] this is the critic's kernel for `f32` on
@@ -824,16 +811,11 @@ fn matmul<T: CriticScalar>(
         // The critic's kernel, the same numbers as `matrixmultiply` (f32 on AVX-512): a
         // column-major `A` in place, a row-major one (`Wᵀ` as a view) copied column-major
         // first, and likewise `B` where the kernel reads it strided more slowly than copied.
-        let strided_b = crate::simd::StridedB {
-            k_max: KERNEL_STRIDED_B_MAX_K,
-            n_max: KERNEL_STRIDED_B_MAX_N,
-        };
         if T::gemm_kernel(
             c,
             (m, n, k),
             (a.data, a.rs, a.cs),
             (b.data, b.rs, b.cs),
-            strided_b,
             pack.map(Pack::bufs),
         ) {
             return Ok(());

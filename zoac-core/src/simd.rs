@@ -172,21 +172,22 @@ fn transpose_ld_f32(src: &[f32], rows: usize, cols: usize, ld: usize, dst: &mut 
     }
 }
 
-/// Where [`gemm_packed_f32`] reads `B` in place rather than packing it, although it is
-/// strided by rows: an inner dimension up to `k_max` or at most `n_max` columns.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct StridedB {
-    /// See above.
-    pub k_max: usize,
-    /// See above.
-    pub n_max: usize,
-}
+/// A `B` operand read transposed (`B(p, j)` strided by rows, as in `δ Aᵀ`) is read in place by
+/// [`gemm_packed_f32`] only with an inner dimension up to this or at most
+/// [`STRIDED_B_MAX_N`] columns: otherwise it is first copied column-major, as
+/// `matrixmultiply` packs it (reading it strided, the kernel ran 256 × 107 × 256 at 0.95× and
+/// 256 × 320 × 256 at 0.82× `matrixmultiply`'s speed, `cargo bench -p zoac-core --bench
+/// critic`, part (d), while 256 × 20 × 256 was even and the thin 256 × k × 11 of a first layer
+/// 2.4× faster at any k).
+const STRIDED_B_MAX_K: usize = 64;
+/// See [`STRIDED_B_MAX_K`].
+const STRIDED_B_MAX_N: usize = 32;
 
 /// `c = a · b` for operands with any unit-stride layout, `c` contiguous column-major `m × n`:
 /// `A(i, p)` = `a[i·rsa + p·csa]`, `B(p, j)` = `b[p·rsb + j·csb]`. An `A` that is row-major
 /// (`rsa ≠ 1`, `csa = 1`, e.g. `Wᵀ` as a view of `W`) is first copied column-major into
 /// `packs.0`, and so is a `B` strided by rows (`rsb ≠ 1`, `csb = 1`, e.g. `Aᵀ` in `δ Aᵀ`) into
-/// `packs.1` unless `strided_b` says the kernel reads it as fast in place; then [`gemm_f32`]
+/// `packs.1` unless the kernel reads it as fast in place ([`STRIDED_B_MAX_K`]); then [`gemm_f32`]
 /// runs. Copies move values, so the numbers are [`gemm_f32`]'s, that is `matrixmultiply`'s,
 /// bit for bit, without `matrixmultiply`'s packing buffer allocated per product. The buffers
 /// are the caller's (grown here only if too short), so that a warm caller allocates nothing;
@@ -200,14 +201,13 @@ pub(crate) fn gemm_packed_f32(
     (m, n, k): (usize, usize, usize),
     (a, rsa, csa): (&[f32], usize, usize),
     (b, rsb, csb): (&[f32], usize, usize),
-    strided_b: StridedB,
     packs: Option<(&mut Vec<f32>, &mut Vec<f32>)>,
 ) -> bool {
     if !available() || m == 0 || n == 0 || k == 0 {
         return false;
     }
     let pack_a = rsa != 1;
-    let pack_b = rsb != 1 && k > strided_b.k_max && n > strided_b.n_max;
+    let pack_b = rsb != 1 && k > STRIDED_B_MAX_K && n > STRIDED_B_MAX_N;
     if (pack_a && csa != 1) || (pack_b && csb != 1) {
         return false;
     }
@@ -1321,10 +1321,6 @@ mod tests {
             (17, 65, 33, 0, 1),
             (250, 513, 47, 3, 0),
         ];
-        let strided_b = StridedB {
-            k_max: 64,
-            n_max: 32,
-        };
         let (mut pa, mut pb) = (Vec::new(), Vec::new());
         for (t, &(m, k, n, xa, xb)) in shapes.iter().enumerate() {
             // A row-major: A(i, p) at i·(k + xa) + p.
@@ -1349,7 +1345,6 @@ mod tests {
                         (m, n, k),
                         (a, rsa, csa),
                         (b, rsb, csb),
-                        strided_b,
                         Some((&mut pa, &mut pb)),
                     ));
                     let bad = bits_differ(&want, &got);
@@ -1371,14 +1366,7 @@ mod tests {
         ] {
             let packs = packs.then_some((&mut pa, &mut pb));
             let b_op = (&a[..], 1, 64);
-            assert!(!gemm_packed_f32(
-                &mut c,
-                (64, 64, 64),
-                a_op,
-                b_op,
-                strided_b,
-                packs
-            ));
+            assert!(!gemm_packed_f32(&mut c, (64, 64, 64), a_op, b_op, packs));
         }
         assert!(c.iter().all(|&x| x == 7.0));
     }
