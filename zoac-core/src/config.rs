@@ -77,6 +77,7 @@ impl Default for ObsNormConfig {
 /// | `restart_episodes` | false | every worker starts a new episode at the start of each iteration (the running one is cut off there and bootstraps) | |
 /// | `advantages_after_fit` | false | the actor's advantages from the critic after this iteration's fit instead of before it (Algorithm 1) | needs `use_critic`; one process |
 /// | `delayed_actor_step` | false | with `advantages_after_fit`, the actor's step applied one iteration late, so the fit overlaps the next rollouts | needs `advantages_after_fit` |
+/// | `recompute_targets` | false | with `advantages_after_fit`, the value targets recomputed from the critic before each of its epochs after the first | needs `advantages_after_fit`, not `delayed_actor_step`; a critic with [`Critic::epochs`](crate::Critic::epochs) |
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ZoacConfig {
@@ -145,6 +146,15 @@ pub struct ZoacConfig {
     /// written config when `false`.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub delayed_actor_step: bool,
+    /// With `advantages_after_fit`: `true` recomputes the value targets (Eq. 13) before each
+    /// of the critic's epochs after the first, from the critic as it is then (the iteration's
+    /// rows valued again), as the ZOAC authors' later code does (`recompute_advs`, which also
+    /// recomputes the advantages there). `false`: every epoch fits the targets of the critic
+    /// before the fit. The actor's advantages come from the critic after its last epoch either
+    /// way. Costs one more pass of the critic over the rows per epoch. Not with
+    /// `delayed_actor_step`. Left out of the written config when `false`.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub recompute_targets: bool,
 }
 
 impl Default for ZoacConfig {
@@ -170,6 +180,7 @@ impl Default for ZoacConfig {
             restart_episodes: false,
             advantages_after_fit: false,
             delayed_actor_step: false,
+            recompute_targets: false,
         }
     }
 }
@@ -432,6 +443,20 @@ impl ZoacConfig {
                 "delayed_actor_step",
                 "true",
                 "needs advantages_after_fit = true (without it the step is not delayed by the fit)",
+            ));
+        }
+        if self.recompute_targets && !self.advantages_after_fit {
+            return Err(Error::invalid(
+                "recompute_targets",
+                "true",
+                "needs advantages_after_fit = true (the fit then runs before the actor's step)",
+            ));
+        }
+        if self.recompute_targets && self.delayed_actor_step {
+            return Err(Error::invalid(
+                "recompute_targets",
+                "true",
+                "does not go with delayed_actor_step = true",
             ));
         }
         let steps = self

@@ -1,6 +1,6 @@
 //! The critic contract: a state-value function `V_w(s)` trained first-order.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::seed::ZRng;
 
 /// What one [`Critic::fit`] call reports.
@@ -48,5 +48,35 @@ pub trait Critic: Send + Sync {
         rng: &mut ZRng,
     ) -> Result<FitReport> {
         self.fit(obs, targets, rng)
+    }
+
+    /// The number of epochs `M` one [`fit`](Self::fit) runs, when the critic can also run
+    /// them one at a time ([`fit_epoch`](Self::fit_epoch)); `None` (the default) when it
+    /// cannot. `ZoacConfig::recompute_targets` needs it.
+    fn epochs(&self) -> Option<usize> {
+        None
+    }
+
+    /// Epoch `epoch` (0-based, below [`epochs`](Self::epochs)) of a fit. The calls for epochs
+    /// 0, 1, …, M − 1, with the same `obs`, `targets` and `rng`, leave the critic as one
+    /// [`fit`](Self::fit) does; between them the caller may change `targets` (the trainer
+    /// recomputes them from the critic as it is). Reports that epoch's loss and steps.
+    ///
+    /// # Errors
+    /// As [`fit`](Self::fit); an epoch out of range, or one after 0 that follows no epoch on
+    /// the same rows; by default (a critic without [`epochs`](Self::epochs)) always.
+    fn fit_epoch(
+        &mut self,
+        obs: &[f64],
+        targets: &[f64],
+        rng: &mut ZRng,
+        epoch: usize,
+    ) -> Result<FitReport> {
+        let _ = (obs, targets, rng);
+        Err(Error::invalid(
+            "critic epoch",
+            epoch,
+            "this critic fits all its epochs at once (Critic::epochs is None)",
+        ))
     }
 }

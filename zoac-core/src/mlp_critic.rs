@@ -2206,7 +2206,7 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
     }
 
     fn fit(&mut self, obs: &[f64], targets: &[f64], rng: &mut ZRng) -> Result<FitReport> {
-        self.fit_with_lanes(obs, targets, rng, None)
+        self.fit_with_lanes(obs, targets, rng, None, None)
     }
 
     fn fit_on_this_thread(
@@ -2215,18 +2215,42 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
         targets: &[f64],
         rng: &mut ZRng,
     ) -> Result<FitReport> {
-        self.fit_with_lanes(obs, targets, rng, Some(1))
+        self.fit_with_lanes(obs, targets, rng, Some(1), None)
+    }
+
+    fn epochs(&self) -> Option<usize> {
+        Some(self.config.epochs)
+    }
+
+    fn fit_epoch(
+        &mut self,
+        obs: &[f64],
+        targets: &[f64],
+        rng: &mut ZRng,
+        epoch: usize,
+    ) -> Result<FitReport> {
+        if epoch >= self.config.epochs {
+            return Err(Error::invalid(
+                "critic epoch",
+                epoch,
+                "must be below critic.epochs",
+            ));
+        }
+        self.fit_with_lanes(obs, targets, rng, None, Some(epoch))
     }
 }
 
 impl<T: CriticScalar> MlpCritic<T> {
-    /// `fit` on `lanes` threads of the pool (`None`: as many as the batch is worth).
+    /// `fit` on `lanes` threads of the pool (`None`: as many as the batch is worth): all
+    /// epochs (`epoch` `None`), or epoch `epoch` alone (0 starts the shuffle afresh, as `fit`
+    /// does; a later one goes on from the permutation the epoch before it left).
     fn fit_with_lanes(
         &mut self,
         obs: &[f64],
         targets: &[f64],
         rng: &mut ZRng,
         lanes: Option<usize>,
+        epoch: Option<usize>,
     ) -> Result<FitReport> {
         let rows = targets.len();
         check_len("obs", rows.saturating_mul(self.obs_dim), obs.len())?;
@@ -2238,15 +2262,49 @@ impl<T: CriticScalar> MlpCritic<T> {
         let batch = self.config.batch_size(rows);
         self.ensure_scratch(batch)?;
         let mut perm = std::mem::take(&mut self.scratch.perm);
-        perm.clear();
-        perm.extend(0..rows);
+        let go_on = epoch.is_some_and(|e| e > 0);
+        if go_on && perm.len() != rows {
+            let n = perm.len();
+            self.scratch.perm = perm;
+            return Err(Error::invalid(
+                "critic epoch",
+                epoch.unwrap_or(0),
+                if n == 0 {
+                    "follows no epoch 0 (call fit_epoch with 0 first)"
+                } else {
+                    "follows an epoch on a different number of rows"
+                },
+            ));
+        }
+        if !go_on {
+            perm.clear();
+            perm.extend(0..rows);
+        }
         let lanes = lanes.unwrap_or_else(|| fit_lanes(batch));
+        let epochs = if epoch.is_some() {
+            1
+        } else {
+            self.config.epochs
+        };
+        let plan = FitPlan {
+            batch,
+            lanes,
+            epochs,
+        };
         let result = with_spinning_pool(lanes, || {
-            self.fit_epochs(obs, targets, rng, &mut perm, batch, lanes)
+            self.fit_epochs(obs, targets, rng, &mut perm, plan)
         });
         self.scratch.perm = perm;
         result
     }
+}
+
+/// How one call of `fit_epochs` runs: rows per minibatch, threads, epochs.
+#[derive(Clone, Copy)]
+struct FitPlan {
+    batch: usize,
+    lanes: usize,
+    epochs: usize,
 }
 
 impl<T: CriticScalar> MlpCritic<T> {
@@ -2272,9 +2330,13 @@ impl<T: CriticScalar> MlpCritic<T> {
         targets: &[f64],
         rng: &mut ZRng,
         perm: &mut [usize],
-        batch: usize,
-        lanes: usize,
+        plan: FitPlan,
     ) -> Result<FitReport> {
+        let FitPlan {
+            batch,
+            lanes,
+            epochs,
+        } = plan;
         let mut steps = 0usize;
         let mut last_loss = 0.0;
         // Blocks of the element-wise Adam step and of the weights' finiteness scan.
@@ -2301,7 +2363,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             self.scratch
                 .ensure_packs(&self.layers, self.obs_dim, batch, lanes.max(1));
         }
-        for _ in 0..self.config.epochs {
+        for _ in 0..epochs {
             // Fisher–Yates.
             for i in (1..perm.len()).rev() {
                 let j = rng.random_range(0..=i);
@@ -2740,6 +2802,55 @@ mod tests {
             report.loss < 0.1 * before && report.loss < 3.0 * after + 1e-3,
             "{report:?}"
         );
+    }
+
+    /// `fit_epoch` for epochs 0, 1, …, M − 1 is one `fit`, bit for bit (weights, Adam state,
+    /// the last epoch's loss), on 1 and 2 threads, f32 and f64; out-of-order epochs are refused.
+    #[test]
+    fn fit_epoch_by_epoch_equals_fit() {
+        fn check<T: CriticScalar>() {
+            let (obs, targets) = data(300, 3, 21);
+            let cfg = MlpCriticConfig {
+                hidden: vec![40, 40],
+                epochs: 3,
+                minibatches: 5,
+                ..Default::default()
+            };
+            for threads in [1, 2] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    let mut whole = MlpCritic::<T>::new(3, &cfg, &mut rng(22)).unwrap();
+                    let mut split = whole.clone();
+                    assert_eq!(split.epochs(), Some(3));
+                    let (mut r1, mut r2) = (rng(23), rng(23));
+                    for _ in 0..2 {
+                        let a = whole.fit(&obs, &targets, &mut r1).unwrap();
+                        let mut last = FitReport::default();
+                        for e in 0..3 {
+                            last = split.fit_epoch(&obs, &targets, &mut r2, e).unwrap();
+                            assert_eq!(last.steps, 5);
+                        }
+                        assert_eq!(a.loss.to_bits(), last.loss.to_bits(), "{threads} threads");
+                        assert_eq!(whole.params, split.params, "{threads} threads");
+                        assert_eq!(whole.adam.steps_taken(), split.adam.steps_taken());
+                    }
+                    let e = split.fit_epoch(&obs, &targets, &mut r2, 3).unwrap_err();
+                    assert!(e.to_string().contains("critic epoch"), "{e}");
+                    let e = split
+                        .fit_epoch(&obs[..30], &targets[..10], &mut r2, 1)
+                        .unwrap_err();
+                    assert!(e.to_string().contains("different number of rows"), "{e}");
+                    let mut fresh = MlpCritic::<T>::new(3, &cfg, &mut rng(22)).unwrap();
+                    let e = fresh.fit_epoch(&obs, &targets, &mut r2, 1).unwrap_err();
+                    assert!(e.to_string().contains("follows no epoch 0"), "{e}");
+                });
+            }
+        }
+        check::<f32>();
+        check::<f64>();
     }
 
     #[test]

@@ -11,7 +11,10 @@
 //! 4. **critic fit** (Eq. 14, first order, `M` epochs of `L` minibatches); it is deferred to
 //!    the next iteration (or to [`Trainer::flush`]), which gives the same result as running it
 //!    here, and there, on a pool of several threads, it runs on one thread beside that
-//!    iteration's rollouts (on one thread, before them);
+//!    iteration's rollouts (on one thread, before them). With `advantages_after_fit` it runs
+//!    here, and the actor's advantages are computed again from the fitted critic; with
+//!    `recompute_targets` too, the value targets are recomputed before each epoch after the
+//!    first;
 //! 5. **actor step** along Eq. 16, `(1 / nHσ) Σ Â ε` (zeroth order, Adam);
 //! 6. **observation statistics** merged from all workers, frozen for the next iteration;
 //! 7. **evaluation** (noise off) every `eval_every` iterations, and the report.
@@ -778,6 +781,16 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         let max_episode_steps = probe.max_episode_steps();
         let fingerprint = probe.fingerprint();
         config.validate_for(d, max_episode_steps)?; // includes the noise table's length
+        if let (Algorithm::Zoac(z), Some(c)) = (&config.algorithm, &critic)
+            && z.recompute_targets
+            && c.epochs().is_none()
+        {
+            return Err(Error::invalid(
+                "recompute_targets",
+                "true",
+                "needs a critic that fits one epoch at a time (Critic::epochs is None)",
+            ));
+        }
         let noise = NoiseTable::new(config.noise_table_size, config.seed)?;
         let actor_opt = match &config.algorithm {
             Algorithm::Zoac(z) => Some(Adam::new(d, z.actor)?),
@@ -1033,10 +1046,19 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// # Errors
     /// A failing fit (non-finite loss or weights).
     pub fn flush(&mut self) -> Result<Option<f64>> {
+        let algorithm = Arc::clone(&self.algorithm);
+        let recompute = match algorithm.as_ref() {
+            Algorithm::Zoac(z) if z.recompute_targets => Some(z),
+            _ => None,
+        };
         match (self.pending_fit.take(), self.critic.as_mut()) {
             (Some(it), Some(critic)) => {
                 let mut rng = rng_for(self.config.seed, Stream::Critic, it, 0, 0);
-                let loss = finite_loss(critic.fit(&self.fit_obs, &self.fit_targets, &mut rng)?)?;
+                let report = match recompute {
+                    Some(z) => self.fit_recomputing_targets(z, &mut rng)?,
+                    None => critic.fit(&self.fit_obs, &self.fit_targets, &mut rng)?,
+                };
+                let loss = finite_loss(report)?;
                 self.flushed_loss = Some(loss);
                 self.delayed_step()?;
                 Ok(Some(loss))
@@ -1791,15 +1813,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
                     .push(segment_advantage(&w.deltas[s.start..s.end], gl_adv));
             }
             if self.critic.is_some() {
-                w.targets.clear();
-                w.targets.resize(steps, 0.0);
-                value_targets(
-                    &w.deltas,
-                    &w.values[..steps],
-                    &w.ends,
-                    gl_target,
-                    &mut w.targets,
-                )?;
+                Self::targets_of_worker(w, gl_target)?;
                 self.fit_obs.extend_from_slice(&w.obs[..steps * od]);
                 self.fit_targets.extend_from_slice(&w.targets);
             }
@@ -1882,6 +1896,21 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         )
     }
 
+    /// Worker `w`'s value targets (Eq. 13) into `w.targets`, from its values and TD residuals
+    /// ([`td_of_worker`](Self::td_of_worker)) with decay `γλ` = `gl_target`.
+    fn targets_of_worker(w: &mut Worker<F::Env, P>, gl_target: f64) -> Result<()> {
+        let steps = w.steps();
+        w.targets.clear();
+        w.targets.resize(steps, 0.0);
+        value_targets(
+            &w.deltas,
+            &w.values[..steps],
+            &w.ends,
+            gl_target,
+            &mut w.targets,
+        )
+    }
+
     /// `delayed_actor_step`, right after the critic's fit on the previous iteration's data
     /// (the workers' kept step data, `seg_index`, `seg_sign` and `value_obs`): values their rows
     /// again, computes their segment advantages and the actor's step into `step_dir`, applied
@@ -1909,6 +1938,62 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             ));
         }
         Ok(())
+    }
+
+    /// `recompute_targets`: the critic's fit epoch by epoch, with the value targets (Eq. 13)
+    /// recomputed before each epoch after the first from the critic as it is then. Reports the
+    /// last epoch's loss and the steps of all.
+    fn fit_recomputing_targets(
+        &mut self,
+        z: &crate::config::ZoacConfig,
+        rng: &mut ZRng,
+    ) -> Result<crate::critic::FitReport> {
+        let epochs = self.critic.as_ref().and_then(|c| c.epochs()).unwrap_or(0);
+        let mut report = crate::critic::FitReport::default();
+        let mut steps = 0usize;
+        for epoch in 0..epochs {
+            if epoch > 0 {
+                self.recompute_targets(z)?;
+            }
+            let Some(critic) = self.critic.as_mut() else {
+                break;
+            };
+            report = critic.fit_epoch(&self.fit_obs, &self.fit_targets, rng, epoch)?;
+            steps += report.steps;
+        }
+        Ok(crate::critic::FitReport {
+            loss: report.loss,
+            steps,
+        })
+    }
+
+    /// Values `value_obs` (this iteration's rows) with the critic as it is now and writes
+    /// their value targets (Eq. 13) into `fit_targets`, in the order of `fit_obs`.
+    fn recompute_targets(&mut self, z: &crate::config::ZoacConfig) -> Result<()> {
+        let Some(critic) = self.critic.as_mut() else {
+            return Ok(());
+        };
+        critic.values(&self.value_obs, &mut self.value_out)?;
+        check_finite("critic values", &self.value_out)?;
+        let gl_target = z.gamma * z.lambda;
+        self.fit_targets.clear();
+        let mut first_row = 0usize;
+        for w in &mut self.workers {
+            let rows = w.value_rows();
+            let values = Self::rows_of_values(&self.value_out, first_row, rows)?;
+            Self::td_of_worker(w, Some(values), rows, z.gamma)?;
+            Self::targets_of_worker(w, gl_target)?;
+            self.fit_targets.extend_from_slice(&w.targets);
+            first_row += rows;
+        }
+        let od = self.normalizer.dim();
+        check_len("value rows", self.value_obs.len(), first_row * od)?;
+        check_len(
+            "critic targets",
+            self.fit_obs.len(),
+            self.fit_targets.len() * od,
+        )?;
+        check_finite("critic target", &self.fit_targets)
     }
 
     /// `advantages_after_fit`: fits the critic on this iteration's data now, values the same

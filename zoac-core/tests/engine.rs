@@ -352,6 +352,148 @@ fn advantages_after_fit_use_the_fitted_critic() {
     assert!(e.contains("advantages_after_fit"), "{e}");
 }
 
+/// A critic of three epochs that values a state `10 · (1 + k) · s₀` after `k` epochs and
+/// records the targets each epoch fits.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+struct EpochCritic {
+    done: usize,
+    #[serde(skip)]
+    seen: std::sync::Arc<std::sync::Mutex<Vec<Vec<f64>>>>,
+}
+
+impl zoac_core::Critic for EpochCritic {
+    fn obs_dim(&self) -> usize {
+        3
+    }
+    fn values(&mut self, obs: &[f64], out: &mut [f64]) -> zoac_core::Result<()> {
+        for (o, s) in out.iter_mut().zip(obs.chunks_exact(3)) {
+            *o = 10.0 * (1 + self.done) as f64 * s[0];
+        }
+        Ok(())
+    }
+    fn fit(
+        &mut self,
+        obs: &[f64],
+        targets: &[f64],
+        rng: &mut zoac_core::seed::ZRng,
+    ) -> zoac_core::Result<zoac_core::FitReport> {
+        for e in 0..3 {
+            self.fit_epoch(obs, targets, rng, e)?;
+        }
+        Ok(zoac_core::FitReport {
+            loss: 1.0,
+            steps: 3,
+        })
+    }
+    fn epochs(&self) -> Option<usize> {
+        Some(3)
+    }
+    fn fit_epoch(
+        &mut self,
+        _obs: &[f64],
+        targets: &[f64],
+        _rng: &mut zoac_core::seed::ZRng,
+        _epoch: usize,
+    ) -> zoac_core::Result<zoac_core::FitReport> {
+        self.seen.lock().unwrap().push(targets.to_vec());
+        self.done += 1;
+        Ok(zoac_core::FitReport {
+            loss: 1.0,
+            steps: 1,
+        })
+    }
+}
+
+/// `recompute_targets`: epoch `k` of the first fit fits the targets of the critic as `k`
+/// epochs left it, i.e. the targets that epoch 0 of a run whose critic starts `k` epochs in
+/// fits; without it every epoch fits the targets of the critic before the fit. It needs
+/// `advantages_after_fit`, no `delayed_actor_step`, and a critic with epochs.
+#[test]
+fn recompute_targets_values_the_rows_again_before_each_epoch() {
+    let first_fit = |recompute: bool, done: usize| {
+        let mut c = zoac_config(5);
+        c.eval_every = 0;
+        if let Algorithm::Zoac(z) = &mut c.algorithm {
+            z.advantages_after_fit = true;
+            z.recompute_targets = recompute;
+        }
+        let critic = EpochCritic {
+            done,
+            ..Default::default()
+        };
+        let seen = std::sync::Arc::clone(&critic.seen);
+        let mut t = Trainer::with_critic(c, factory(), lin(), critic).unwrap();
+        t.iterate().unwrap();
+        let seen = seen.lock().unwrap().clone();
+        assert_eq!(seen.len(), 3);
+        seen
+    };
+    let recomputed = first_fit(true, 0);
+    for (k, targets) in recomputed.iter().enumerate() {
+        assert_eq!(*targets, first_fit(false, k)[0], "epoch {k}");
+    }
+    assert_ne!(recomputed[1], recomputed[0]);
+    let kept = first_fit(false, 0);
+    assert!(kept.iter().all(|t| *t == recomputed[0]));
+    let refused = |after_fit: bool, late: bool| {
+        let mut c = zoac_config(5);
+        if let Algorithm::Zoac(z) = &mut c.algorithm {
+            z.advantages_after_fit = after_fit;
+            z.delayed_actor_step = late;
+            z.recompute_targets = true;
+        }
+        Trainer::new(c, factory(), lin()).err().unwrap().to_string()
+    };
+    for e in [refused(false, false), refused(true, true)] {
+        assert!(e.contains("recompute_targets"), "{e}");
+    }
+    let mut c = zoac_config(5);
+    if let Algorithm::Zoac(z) = &mut c.algorithm {
+        z.advantages_after_fit = true;
+        z.recompute_targets = true;
+    }
+    let e = Trainer::with_critic(c, factory(), lin(), StepCritic { fitted: false })
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("recompute_targets") && e.contains("epochs"),
+        "{e}"
+    );
+}
+
+/// `recompute_targets` with the MLP critic: with one epoch there is nothing to recompute and
+/// the run is `advantages_after_fit`'s bit for bit; with three it differs, and is the same on
+/// one and two threads.
+#[test]
+fn recompute_targets_with_the_mlp_critic() {
+    let run = |epochs: usize, recompute: bool, threads: usize| {
+        let mut c = zoac_config(7);
+        c.eval_every = 0;
+        if let Algorithm::Zoac(z) = &mut c.algorithm {
+            z.advantages_after_fit = true;
+            z.recompute_targets = recompute;
+            z.critic.epochs = epochs;
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut t = Trainer::new(c, factory(), lin()).unwrap();
+            let mut losses = Vec::new();
+            for _ in 0..4 {
+                losses.push(t.iterate().unwrap().critic_loss);
+            }
+            (t.theta().to_vec(), losses)
+        })
+    };
+    assert_eq!(run(1, true, 1), run(1, false, 1));
+    let recomputed = run(3, true, 1);
+    assert_ne!(recomputed, run(3, false, 1));
+    assert_eq!(recomputed, run(3, true, 2));
+}
+
 /// `delayed_actor_step`: the actor's steps are `advantages_after_fit`'s, one iteration late.
 /// The first iteration leaves θ as it was; after k + 1 iterations θ is what `advantages_after_fit`
 /// gives after k while the data still agree, i.e. for k = 1 (the first iteration's rollouts use
