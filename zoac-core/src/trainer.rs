@@ -783,12 +783,12 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         config.validate_for(d, max_episode_steps)?; // includes the noise table's length
         if let (Algorithm::Zoac(z), Some(c)) = (&config.algorithm, &critic)
             && z.recompute_targets
-            && c.epochs().is_none()
+            && c.epochs().is_none_or(|e| e == 0)
         {
             return Err(Error::invalid(
                 "recompute_targets",
                 "true",
-                "needs a critic that fits one epoch at a time (Critic::epochs is None)",
+                "needs a critic that fits one epoch at a time (Critic::epochs is None or 0)",
             ));
         }
         let noise = NoiseTable::new(config.noise_table_size, config.seed)?;
@@ -1948,7 +1948,14 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         z: &crate::config::ZoacConfig,
         rng: &mut ZRng,
     ) -> Result<crate::critic::FitReport> {
-        let epochs = self.critic.as_ref().and_then(|c| c.epochs()).unwrap_or(0);
+        let epochs = self.critic.as_ref().and_then(|c| c.epochs());
+        let Some(epochs) = epochs.filter(|&e| e > 0) else {
+            return Err(Error::invalid(
+                "critic epochs",
+                format!("{epochs:?}"),
+                "recompute_targets needs a critic of at least one epoch",
+            ));
+        };
         let mut report = crate::critic::FitReport::default();
         let mut steps = 0usize;
         for epoch in 0..epochs {
