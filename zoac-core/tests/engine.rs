@@ -61,11 +61,21 @@ fn bit_identical_on_1_2_and_8_threads() {
         with_one_minibatch(zoac_config(11)),
         paired,
         after_fit.clone(),
+        recomputing(after_fit.clone()),
         delayed(after_fit),
         es_config(11, 0.005),
     ] {
         bit_identical_for(&c);
     }
+}
+
+/// `c` with `advantages_after_fit` and `recompute_targets`.
+fn recomputing(mut c: TrainConfig) -> TrainConfig {
+    if let Algorithm::Zoac(z) = &mut c.algorithm {
+        z.advantages_after_fit = true;
+        z.recompute_targets = true;
+    }
+    c
 }
 
 /// `c` with `advantages_after_fit` and `delayed_actor_step`.
@@ -152,6 +162,7 @@ fn resumed_run_equals_uninterrupted() {
         zoac_config(5),
         restarting,
         delayed(zoac_config(5)),
+        recomputing(zoac_config(5)),
         es_config(5, 0.005),
         ars,
     ]
