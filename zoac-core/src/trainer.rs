@@ -1977,30 +1977,62 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// Values `value_obs` (this iteration's rows) with the critic as it is now and writes
     /// their value targets (Eq. 13) into `fit_targets`, in the order of `fit_obs`.
     fn recompute_targets(&mut self, z: &crate::config::ZoacConfig) -> Result<()> {
+        let gl_target = z.gamma * z.lambda;
+        let mut targets = std::mem::take(&mut self.fit_targets);
+        let res = self.revalue_workers(z.gamma, false, &mut targets, |w, out| {
+            Self::targets_of_worker(w, gl_target)?;
+            out.extend_from_slice(&w.targets);
+            Ok(())
+        });
+        self.fit_targets = targets;
+        res?;
+        check_len(
+            "critic targets",
+            self.fit_obs.len(),
+            self.fit_targets.len() * self.normalizer.dim(),
+        )?;
+        check_finite("critic target", &self.fit_targets)
+    }
+
+    /// Values `value_obs` with the critic as it is now, gives every worker its values and TD
+    /// residuals again ([`td_of_worker`](Self::td_of_worker)) and calls `each` on it, which
+    /// appends what it derives from them to `out` (cleared first): of this iteration's data,
+    /// or with `previous` of the data each worker keeps aside ([`Worker::swap_previous`]). A
+    /// no-op without a critic.
+    fn revalue_workers(
+        &mut self,
+        gamma: f64,
+        previous: bool,
+        out: &mut Vec<f64>,
+        mut each: impl FnMut(&mut Worker<F::Env, P>, &mut Vec<f64>) -> Result<()>,
+    ) -> Result<()> {
         let Some(critic) = self.critic.as_mut() else {
             return Ok(());
         };
         critic.values(&self.value_obs, &mut self.value_out)?;
         check_finite("critic values", &self.value_out)?;
-        let gl_target = z.gamma * z.lambda;
-        self.fit_targets.clear();
+        out.clear();
         let mut first_row = 0usize;
         for w in &mut self.workers {
+            // The kept data are shown in place of the current ones, and put back after.
+            if previous {
+                w.swap_previous();
+            }
             let rows = w.value_rows();
-            let values = Self::rows_of_values(&self.value_out, first_row, rows)?;
-            Self::td_of_worker(w, Some(values), rows, z.gamma)?;
-            Self::targets_of_worker(w, gl_target)?;
-            self.fit_targets.extend_from_slice(&w.targets);
+            let res = Self::rows_of_values(&self.value_out, first_row, rows)
+                .and_then(|values| Self::td_of_worker(w, Some(values), rows, gamma))
+                .and_then(|()| each(w, out));
+            if previous {
+                w.swap_previous();
+            }
+            res?;
             first_row += rows;
         }
-        let od = self.normalizer.dim();
-        check_len("value rows", self.value_obs.len(), first_row * od)?;
         check_len(
-            "critic targets",
-            self.fit_obs.len(),
-            self.fit_targets.len() * od,
-        )?;
-        check_finite("critic target", &self.fit_targets)
+            "value rows",
+            self.value_obs.len(),
+            first_row * self.normalizer.dim(),
+        )
     }
 
     /// `advantages_after_fit`: fits the critic on this iteration's data now, values the same
@@ -2015,36 +2047,16 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
     /// advantage into `seg_weight`, in the order of `seg_index`: of this iteration's data, or
     /// with `previous` of the data each worker keeps aside ([`Worker::swap_previous`]).
     fn revalue_advantages(&mut self, z: &crate::config::ZoacConfig, previous: bool) -> Result<()> {
-        let Some(critic) = self.critic.as_mut() else {
-            return Ok(());
-        };
-        critic.values(&self.value_obs, &mut self.value_out)?;
-        check_finite("critic values", &self.value_out)?;
         let gl_adv = z.advantage_decay();
-        self.seg_weight.clear();
-        let mut first_row = 0usize;
-        for w in &mut self.workers {
-            // The kept data are shown in place of the current ones, and put back after.
-            if previous {
-                w.swap_previous();
+        let mut weights = std::mem::take(&mut self.seg_weight);
+        let res = self.revalue_workers(z.gamma, previous, &mut weights, |w, out| {
+            for s in &w.segments {
+                out.push(segment_advantage(&w.deltas[s.start..s.end], gl_adv));
             }
-            let rows = w.value_rows();
-            let res = Self::rows_of_values(&self.value_out, first_row, rows)
-                .and_then(|values| Self::td_of_worker(w, Some(values), rows, z.gamma));
-            if res.is_ok() {
-                for s in &w.segments {
-                    self.seg_weight
-                        .push(segment_advantage(&w.deltas[s.start..s.end], gl_adv));
-                }
-            }
-            if previous {
-                w.swap_previous();
-            }
-            res?;
-            first_row += rows;
-        }
-        let od = self.normalizer.dim();
-        check_len("value rows", self.value_obs.len(), first_row * od)?;
+            Ok(())
+        });
+        self.seg_weight = weights;
+        res?;
         check_len(
             "segment advantages",
             self.seg_index.len(),
