@@ -42,6 +42,13 @@ pub struct ObsNormConfig {
     pub enabled: bool,
     /// Clip normalized values to `[-clip, clip]`.
     pub clip: f64,
+    /// Floor of every coordinate's standard deviation, in the observation's own units:
+    /// the normalizer divides by `max(std, min_std)`. 0 (the default) sets no floor, as in
+    /// the paper and ARS. A floor bounds how far a perturbation of a linear policy's gains is
+    /// magnified when the visited states collapse onto a point (a Hopper that stands still:
+    /// docs/results.md, "A floor under the normalizer's std").
+    #[serde(skip_serializing_if = "is_zero")]
+    pub min_std: f64,
 }
 
 impl Default for ObsNormConfig {
@@ -49,6 +56,7 @@ impl Default for ObsNormConfig {
         ObsNormConfig {
             enabled: true,
             clip: 10.0,
+            min_std: 0.0,
         }
     }
 }
@@ -394,6 +402,11 @@ fn is_one(v: &f64) -> bool {
     *v == 1.0
 }
 
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 fn finite(field: &'static str, v: f64) -> Result<()> {
     if v.is_finite() {
         Ok(())
@@ -557,6 +570,13 @@ impl TrainConfig {
             Algorithm::Ars(c) => c.validate()?,
         }
         positive("obs_norm.clip", self.obs_norm.clip)?;
+        if !(self.obs_norm.min_std.is_finite() && self.obs_norm.min_std >= 0.0) {
+            return Err(Error::invalid(
+                "obs_norm.min_std",
+                self.obs_norm.min_std,
+                "must be finite and >= 0",
+            ));
+        }
         count_in(
             "noise_table_size",
             self.noise_table_size,
@@ -674,6 +694,28 @@ mod tests {
                 .to_string()
                 .contains("noise_table_size")
         );
+        for v in [-0.01, f64::NAN, f64::INFINITY] {
+            let mut t = TrainConfig::default();
+            t.obs_norm.min_std = v;
+            let e = t.validate().unwrap_err().to_string();
+            assert!(e.contains("`obs_norm.min_std`"), "{e}");
+        }
+    }
+
+    /// `obs_norm.min_std` is optional and left out when 0, so the configs, checkpoints and
+    /// run records written before it existed read and write as before.
+    #[test]
+    fn min_std_defaults_to_no_floor_and_is_written_only_when_set() {
+        let c: ObsNormConfig = serde_json::from_str(r#"{"enabled": true, "clip": 5.0}"#).unwrap();
+        assert_eq!(c.min_std, 0.0);
+        assert_eq!(
+            serde_json::to_string(&c).unwrap(),
+            r#"{"enabled":true,"clip":5.0}"#
+        );
+        let c = ObsNormConfig { min_std: 0.05, ..c };
+        let s = serde_json::to_string(&c).unwrap();
+        assert_eq!(s, r#"{"enabled":true,"clip":5.0,"min_std":0.05}"#);
+        assert_eq!(serde_json::from_str::<ObsNormConfig>(&s).unwrap(), c);
     }
 
     #[test]

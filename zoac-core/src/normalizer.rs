@@ -144,6 +144,13 @@ impl ObsNormalizer {
     /// [`ObsNormalizer::from_stat`] with this one's `enabled` and `clip`, without allocating
     /// when the dimension stays the same (once per training iteration).
     pub fn set_from_stat(&mut self, stat: &RunningStat) {
+        self.set_from_stat_floored(stat, 0.0);
+    }
+
+    /// [`ObsNormalizer::set_from_stat`] with every std it would use (a constant
+    /// coordinate's 1 included) raised to at least `min_std` (`ObsNormConfig::min_std`,
+    /// checked finite and >= 0 with the config; 0: no floor).
+    pub fn set_from_stat_floored(&mut self, stat: &RunningStat, min_std: f64) {
         let d = stat.dim();
         self.mean.clear();
         self.std.clear();
@@ -156,11 +163,12 @@ impl ObsNormalizer {
         let c = stat.count as f64;
         self.std.extend(stat.m2.iter().map(|m2| {
             let sd = (m2 / c).max(0.0).sqrt();
-            if sd.is_finite() && sd >= 1e-8 {
+            let sd = if sd.is_finite() && sd >= 1e-8 {
                 sd
             } else {
                 1.0
-            }
+            };
+            sd.max(min_std)
         }));
     }
 
@@ -255,6 +263,35 @@ mod tests {
             assert_eq!(n, ObsNormalizer::from_stat(&stat, true, 5.0));
         }
         assert_eq!((n.mean.as_ptr(), n.std.as_ptr()), (pm, ps));
+    }
+
+    /// `min_std` raises the coordinates whose std is below it to it and leaves the others
+    /// (and the mean) alone; 0 is `set_from_stat`.
+    #[test]
+    fn set_from_stat_floored_raises_small_stds_only() {
+        let mut stat = RunningStat::new(3);
+        for i in 0..20 {
+            let t = i as f64;
+            // std ≈ 0.0029, ≈ 5.77, 0 (constant: std 1).
+            stat.push(&[1.2 + 0.001 * (t % 10.0), t, 3.0]);
+        }
+        let plain = ObsNormalizer::from_stat(&stat, true, 10.0);
+        let mut n = ObsNormalizer::identity(3, true, 10.0);
+        n.set_from_stat_floored(&stat, 0.0);
+        assert_eq!(n, plain);
+        n.set_from_stat_floored(&stat, 0.05);
+        assert_eq!(n.mean, plain.mean);
+        assert!(plain.std[0] < 0.01, "{}", plain.std[0]);
+        assert_eq!(n.std, vec![0.05, plain.std[1], 1.0]);
+        n.set_from_stat_floored(&stat, 2.0);
+        assert_eq!(n.std, vec![2.0, plain.std[1], 2.0]);
+        n.set_from_stat_floored(&stat, 0.05);
+        // A deviation of 0.1 from the mean is 2 floored stds, not ~35 of its own.
+        let mut out = [0.0; 3];
+        n.normalize(&[plain.mean[0] + 0.1, plain.mean[1], 3.0], &mut out)
+            .unwrap();
+        assert!((out[0] - 2.0).abs() < 1e-12, "{}", out[0]);
+        assert_eq!(out[1..], [0.0, 0.0]);
     }
 
     /// The normalizer against a two-pass mean and population standard deviation computed here,

@@ -1549,7 +1549,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         }
         // In place (no allocation); `enabled` and `clip` are the config's since the trainer
         // was built or resumed.
-        self.normalizer.set_from_stat(&self.obs_stat);
+        self.normalizer
+            .set_from_stat_floored(&self.obs_stat, self.config.obs_norm.min_std);
         // Counters far beyond any run (a hand-edited checkpoint) stop the run, not wrap around.
         self.env_steps = self
             .env_steps

@@ -142,6 +142,42 @@ fn restart_episodes_starts_each_iteration_with_new_episodes() {
     assert_eq!(train_returns(true, 2).1, theta_restart);
 }
 
+/// `obs_norm.min_std` floors the normalizer the next iteration's rollouts and the saved
+/// policy use: after one iteration (whose rollouts use the identity either way) it is the
+/// unfloored normalizer with every std raised to the floor, and from then on the training
+/// differs.
+#[test]
+fn min_std_floors_the_normalizer_the_policy_acts_with() {
+    let floored = |min_std: f64| {
+        let mut c = zoac_config(3);
+        c.obs_norm.min_std = min_std;
+        c.eval_every = 0;
+        Trainer::new(c, factory(), lin()).unwrap()
+    };
+    let mut plain = floored(0.0);
+    plain.iterate().unwrap();
+    let std0 = plain.normalizer().std.clone();
+    let mut sorted = std0.clone();
+    sorted.sort_by(f64::total_cmp);
+    let floor = (sorted[0] + sorted[sorted.len() - 1]) / 2.0;
+    assert!(
+        sorted[0] < floor && floor < sorted[sorted.len() - 1],
+        "the floor raises some std and not all: {std0:?}"
+    );
+    let mut t = floored(floor);
+    t.iterate().unwrap();
+    assert_eq!(t.normalizer().mean, plain.normalizer().mean);
+    let want: Vec<f64> = std0.iter().map(|s| s.max(floor)).collect();
+    assert_eq!(t.normalizer().std, want);
+    assert_eq!(t.theta(), plain.theta(), "the first step is the identity's");
+    for _ in 0..3 {
+        plain.iterate().unwrap();
+        t.iterate().unwrap();
+    }
+    assert!(t.normalizer().std.iter().all(|&s| s >= floor));
+    assert_ne!(t.theta(), plain.theta(), "the floor acts on the training");
+}
+
 #[test]
 fn resumed_run_equals_uninterrupted() {
     let mut restarting = zoac_config(5);
@@ -157,10 +193,14 @@ fn resumed_run_equals_uninterrupted() {
         }),
         ..es_config(5, 0.0)
     };
+    // Seed 6: a seed whose checkpoint has an episode running (see below) with the floor on.
+    let mut floored = zoac_config(6);
+    floored.obs_norm.min_std = 0.75;
     // With `delayed_actor_step` the checkpoint holds a step the next iteration applies.
     for (k, mut config) in [
         zoac_config(5),
         restarting,
+        floored,
         delayed(zoac_config(5)),
         recomputing(zoac_config(5)),
         es_config(5, 0.005),
@@ -192,6 +232,10 @@ fn resumed_run_equals_uninterrupted() {
         first.run(&limits, &mut []).unwrap();
         drop(first);
         let ck: Checkpoint<zoac_core::mlp_critic::MlpCritic> = Checkpoint::load(&path).unwrap();
+        if k == 2 {
+            // The floor binds where the checkpoint is taken (two stds are below 0.75 there).
+            assert!(ck.normalizer.std.contains(&0.75), "{:?}", ck.normalizer.std);
+        }
         if ck.critic.is_some() {
             // A checkpoint that lost its critic is refused, not resumed with V ≡ 0.
             let broken = Checkpoint {
