@@ -53,7 +53,10 @@ VARIANTS = [("ZOAC (linear), n = 8, N = 10", "zoac-linear-hopper-n8N10H16"),
             ("ZOAC (linear), advantages after the fit", "zoac-linear-hopper-aaf"),
             ("ZOAC (linear), n = 8, N = 10, advantages after the fit", "zoac-linear-hopper-n8N10H16-aaf"),
             ("ZOAC (linear), n = 8, N = 10, advantages after the fit, step one iteration late",
-             "zoac-linear-hopper-n8N10H16-aafd")]
+             "zoac-linear-hopper-n8N10H16-aafd"),
+            ("ZOAC (linear), std floor 0.05", "zoac-linear-hopper-minstd005"),
+            ("ZOAC (linear), n = 8, N = 10, advantages after the fit, std floor 0.05",
+             "zoac-linear-hopper-n8N10H16-aaf-minstd005")]
 
 
 def seed_of(path):
@@ -177,7 +180,7 @@ def seed_files(root, *parts):
 
 
 def hopper_settings(root, seeds=range(20)):
-    """Hopper-v5, ZOAC (linear): the default's and the four variants' rows of `seeds`, as (key,
+    """Hopper-v5, ZOAC (linear): the default's and the six variants' rows of `seeds`, as (key,
     files). The default's seeds come from five sets of runs and stop at 39 (fewer files than
     seeds asked for then); a variant's file may not exist."""
     default = [("table1", "zoac-linear-hopper", range(5)), ("variants", "zoac-linear-hopper-L20", range(5, 15)),
@@ -186,7 +189,7 @@ def hopper_settings(root, seeds=range(20)):
     default = [(sub, stem, [k for k in ks if k in seeds]) for sub, stem, ks in default]
     return [("default", seed_files(root, *default))] + [
         (stem, seed_files(root, ("variants", f"zoac-linear-hopper-{stem}", seeds)))
-        for stem in ("n8N10H16", "aaf", "n8N10H16-aaf", "n8N10H16-aafd")]
+        for stem in ("n8N10H16", "aaf", "n8N10H16-aaf", "n8N10H16-aafd", "minstd005", "n8N10H16-aaf-minstd005")]
 
 
 def check_seed_subsets(lines, root, errors):
@@ -214,6 +217,10 @@ def check_seed_subsets(lines, root, errors):
              "hopper", hopper40["n8N10H16-aaf"]),
             ("Hopper-v5, n = 8, N = 10 and advantages after the fit, seeds 40–59 added (thirty-third session)", 3300,
              "hopper", hopper60["n8N10H16-aaf"]),
+            ("Hopper-v5, a floor of 0.05 under the normalizer's std (thirty-fifth and thirty-sixth sessions)", 3300, "hopper",
+             hopper["minstd005"]),
+            ("Hopper-v5, n = 8, N = 10, advantages after the fit and that floor (thirty-fifth and thirty-sixth sessions)", 3300,
+             "hopper", hopper["n8N10H16-aaf-minstd005"]),
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", seed_files(root, *halfcheetah[:3])),
             ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
              seed_files(root, *halfcheetah)),
@@ -240,7 +247,9 @@ README_HOPPER = "| Hopper-v5, ZOAC (linear) | seeds 0–4 | seeds 0–19 | seeds
 # The README table's rows: the start of the row's label, the key in hopper_settings.
 README_ROWS = [("the default (Table 3)", "default"), ("n = 8, N = 10 (", "n8N10H16"),
                ("Table 3 with the advantages after the critic's fit", "aaf"), ("both (", "n8N10H16-aaf"),
-               ("both, each actor step applied one iteration late", "n8N10H16-aafd")]
+               ("both, each actor step applied one iteration late", "n8N10H16-aafd"),
+               ("the default with a floor of 0.05 under the normalizer's std", "minstd005"),
+               ("both with that floor", "n8N10H16-aaf-minstd005")]
 
 
 def check_readme(readme, root, errors):
@@ -380,6 +389,18 @@ def check_robustness(lines, root, errors):
                               f"budget; measure it on the run made again to the budget (runs/table1-budget/)")
 
 
+def check_gait_counts(lines, root, errors):
+    """The tables of scripts/gait_counts.py (seeds 0-19, 0-39, 0-59), each line as the script
+    prints it, in results.md's section "A floor under the normalizer's std"."""
+    import gait_counts  # here: it imports this module
+    have = set(lines)
+    for seeds in (20, 40, 60):
+        for row in gait_counts.table(root, seeds)[2:]:
+            if row not in have:
+                errors.append(f"gait counts, seeds 0-{seeds - 1}: results.md has no line {row!r} "
+                              f"(python3 scripts/gait_counts.py --seeds {seeds})")
+
+
 def main():
     md = sys.argv[1] if len(sys.argv) > 1 else "docs/results.md"
     root = os.path.join(os.path.dirname(md), "results")
@@ -390,6 +411,7 @@ def main():
     check_seed_subsets(lines, root, errors)
     check_figures(lines, root, errors)
     check_robustness(lines, root, errors)
+    check_gait_counts(lines, root, errors)
     readme = os.path.join(os.path.dirname(os.path.abspath(md)), "..", "README.md")
     if os.path.exists(readme):
         check_readme(readme, root, errors)
@@ -399,7 +421,7 @@ def main():
         print(e, file=sys.stderr)
     if errors:
         sys.exit(1)
-    print(f"{md}: Table 1, At a glance, the held-out seeds' and seed-subset tables, Tables 2/4 and Figs. 4-7, "
+    print(f"{md}: Table 1, At a glance, the held-out seeds', seed-subset and gait-count tables, Tables 2/4 and Figs. 4-7, "
           "and the README's Hopper table equal what the committed data give")
 
 
