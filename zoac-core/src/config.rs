@@ -366,6 +366,14 @@ fn positive(field: &'static str, v: f64) -> Result<()> {
     }
 }
 
+fn non_negative(field: &'static str, v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(field, v, "must be finite and >= 0"))
+    }
+}
+
 fn at_least_one(field: &'static str, v: usize) -> Result<()> {
     if v >= 1 {
         Ok(())
@@ -495,13 +503,7 @@ impl ZoacConfig {
                 "must be in 1..=workers*segments",
             ));
         }
-        if !(self.action_noise.is_finite() && self.action_noise >= 0.0) {
-            return Err(Error::invalid(
-                "action_noise",
-                self.action_noise,
-                "must be finite and >= 0",
-            ));
-        }
+        non_negative("action_noise", self.action_noise)?;
         if self.antithetic && !self.segments.is_multiple_of(2) {
             return Err(Error::invalid(
                 "segments",
@@ -509,13 +511,7 @@ impl ZoacConfig {
                 "must be even with antithetic pairs",
             ));
         }
-        if !(self.reward_scale.is_finite() && self.reward_scale > 0.0) {
-            return Err(Error::invalid(
-                "reward_scale",
-                self.reward_scale,
-                "must be finite and > 0",
-            ));
-        }
+        positive("reward_scale", self.reward_scale)?;
         finite("reward_shift", self.reward_shift)
     }
 }
@@ -530,9 +526,7 @@ impl EsConfig {
         workers("directions", self.directions)?;
         positive("sigma", self.sigma)?;
         self.optimizer.validate("optimizer")?;
-        if !(self.l2.is_finite() && self.l2 >= 0.0) {
-            return Err(Error::invalid("l2", self.l2, "must be finite and >= 0"));
-        }
+        non_negative("l2", self.l2)?;
         finite("reward_shift", self.reward_shift)
     }
 }
@@ -570,13 +564,7 @@ impl TrainConfig {
             Algorithm::Ars(c) => c.validate()?,
         }
         positive("obs_norm.clip", self.obs_norm.clip)?;
-        if !(self.obs_norm.min_std.is_finite() && self.obs_norm.min_std >= 0.0) {
-            return Err(Error::invalid(
-                "obs_norm.min_std",
-                self.obs_norm.min_std,
-                "must be finite and >= 0",
-            ));
-        }
+        non_negative("obs_norm.min_std", self.obs_norm.min_std)?;
         count_in(
             "noise_table_size",
             self.noise_table_size,
