@@ -150,8 +150,10 @@ pub struct IterReport {
     /// The mean `V^π(s)` over the same states, for scale.
     #[serde(default)]
     pub value_pi: Option<f64>,
-    /// Critic loss (last epoch) of the fit completed during this iteration: the fit on the
-    /// previous iteration's data, which overlaps this iteration's rollouts (ZOAC with a critic).
+    /// Critic loss (last epoch) of the fit on the *previous* iteration's data (ZOAC with a
+    /// critic; `None` in the first iteration). That fit overlaps this iteration's rollouts; with
+    /// `advantages_after_fit` it ran at the end of the previous iteration, and its loss is still
+    /// reported here, so that the column means the same in every mode.
     pub critic_loss: Option<f64>,
     /// Euclidean norm of the actor's update direction (before the optimizer).
     pub grad_norm: f64,

@@ -1420,3 +1420,31 @@ fn counters_that_would_overflow_are_errors() {
         assert!(e.contains(needle) && e.contains("overflow"), "{e}");
     }
 }
+
+/// `critic_loss` reports the fit on the previous iteration's data in every mode: none in the
+/// first row, then a finite loss in each. The first iteration's rollouts are the same with and
+/// without `advantages_after_fit` (both use θ₀), and so is the critic fitted on them, so the
+/// second row's loss is equal in both modes; by the third the actors differ, and so do the
+/// data and the loss.
+#[test]
+fn critic_loss_is_the_fit_on_the_previous_iterations_data() {
+    let losses = |aaf: bool| {
+        let mut c = zoac_config(3);
+        c.eval_every = 0;
+        if let Algorithm::Zoac(z) = &mut c.algorithm {
+            z.advantages_after_fit = aaf;
+        }
+        let (_, reports) = run_iters(&c, 1, 3);
+        reports.iter().map(|r| r.critic_loss).collect::<Vec<_>>()
+    };
+    let (before, after) = (losses(false), losses(true));
+    for l in [&before, &after] {
+        assert_eq!(l[0], None);
+        assert!(
+            l[1..].iter().all(|x| x.is_some_and(f64::is_finite)),
+            "{l:?}"
+        );
+    }
+    assert_eq!(before[1], after[1]);
+    assert_ne!(before[2], after[2]);
+}
