@@ -56,7 +56,8 @@ VARIANTS = [("ZOAC (linear), n = 8, N = 10", "zoac-linear-hopper-n8N10H16"),
              "zoac-linear-hopper-n8N10H16-aafd"),
             ("ZOAC (linear), std floor 0.05", "zoac-linear-hopper-minstd005"),
             ("ZOAC (linear), n = 8, N = 10, advantages after the fit, std floor 0.05",
-             "zoac-linear-hopper-n8N10H16-aaf-minstd005")]
+             "zoac-linear-hopper-n8N10H16-aaf-minstd005"),
+            ("ZOAC (linear), n = 8, N = 10, std floor 0.05", "zoac-linear-hopper-n8N10H16-minstd005")]
 
 
 def seed_of(path):
@@ -180,7 +181,7 @@ def seed_files(root, *parts):
 
 
 def hopper_settings(root, seeds=range(20)):
-    """Hopper-v5, ZOAC (linear): the default's and the six variants' rows of `seeds`, as (key,
+    """Hopper-v5, ZOAC (linear): the default's and the seven variants' rows of `seeds`, as (key,
     files). The default's seeds come from five sets of runs and stop at 39 (fewer files than
     seeds asked for then); a variant's file may not exist."""
     default = [("table1", "zoac-linear-hopper", range(5)), ("variants", "zoac-linear-hopper-L20", range(5, 15)),
@@ -189,7 +190,8 @@ def hopper_settings(root, seeds=range(20)):
     default = [(sub, stem, [k for k in ks if k in seeds]) for sub, stem, ks in default]
     return [("default", seed_files(root, *default))] + [
         (stem, seed_files(root, ("variants", f"zoac-linear-hopper-{stem}", seeds)))
-        for stem in ("n8N10H16", "aaf", "n8N10H16-aaf", "n8N10H16-aafd", "minstd005", "n8N10H16-aaf-minstd005")]
+        for stem in ("n8N10H16", "aaf", "n8N10H16-aaf", "n8N10H16-aafd", "minstd005", "n8N10H16-aaf-minstd005",
+                     "n8N10H16-minstd005")]
 
 
 def check_seed_subsets(lines, root, errors):
@@ -221,6 +223,9 @@ def check_seed_subsets(lines, root, errors):
              hopper["minstd005"]),
             ("Hopper-v5, n = 8, N = 10, advantages after the fit and that floor (thirty-fifth and thirty-sixth sessions)", 3300,
              "hopper", hopper["n8N10H16-aaf-minstd005"]),
+            ("Hopper-v5, that floor, seeds 20–39 added (thirty-seventh session)", 3300, "hopper", hopper40["minstd005"]),
+            ("Hopper-v5, n = 8, N = 10 and that floor (thirty-seventh session)", 3300, "hopper",
+             hopper["n8N10H16-minstd005"]),
             ("HalfCheetah-v5 (bar 5100)", 5100, "halfcheetah", seed_files(root, *halfcheetah[:3])),
             ("HalfCheetah-v5, seeds 15–19 added (twenty-seventh session)", 5100, "halfcheetah",
              seed_files(root, *halfcheetah)),
@@ -249,7 +254,8 @@ README_ROWS = [("the default (Table 3)", "default"), ("n = 8, N = 10 (", "n8N10H
                ("Table 3 with the advantages after the critic's fit", "aaf"), ("both (", "n8N10H16-aaf"),
                ("both, each actor step applied one iteration late", "n8N10H16-aafd"),
                ("the default with a floor of 0.05 under the normalizer's std", "minstd005"),
-               ("both with that floor", "n8N10H16-aaf-minstd005")]
+               ("both with that floor", "n8N10H16-aaf-minstd005"),
+               ("n = 8, N = 10 with that floor", "n8N10H16-minstd005")]
 
 
 def check_readme(readme, root, errors):

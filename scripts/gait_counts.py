@@ -36,7 +36,8 @@ def first_above(path, bar, limit):
 # hopper_settings' keys, as the table names them.
 LABELS = {"default": "the default (Table 3)", "n8N10H16": "n = 8, N = 10", "aaf": "advantages after the fit",
           "n8N10H16-aaf": "both", "n8N10H16-aafd": "both, step one iteration late",
-          "minstd005": "the default, std floor 0.05", "n8N10H16-aaf-minstd005": "both, std floor 0.05"}
+          "minstd005": "the default, std floor 0.05", "n8N10H16-aaf-minstd005": "both, std floor 0.05",
+          "n8N10H16-minstd005": "n = 8, N = 10, std floor 0.05"}
 
 
 def table(root, seeds, steps=2_000_000):
