@@ -6,7 +6,8 @@ For each `policy_best.json` / `policy_final.json` of a `zoac train` run with a l
 the run's observation normalizer (`clip((o - mean) / std, ±clip)`) and action `W · z`, not
 clipped (MuJoCo clamps ctrl; the control cost uses the raw action, as in zoac-envs). Prints per
 episode: return, length, forward distance (x of the torso, end minus start), mean torso
-height, the largest |action| of the last step. Used in docs/results.md to tell a policy that
+height, the largest |action| of the last step, and per actuator (thigh, leg, foot) the share of
+steps whose action MuJoCo clamps (|a| > 1). Used in docs/results.md to tell a policy that
 stands still from one that starts fast and falls.
 
 Environment (pinned in tools/requirements.txt):
@@ -34,15 +35,18 @@ def episodes(path, k):
         obs, _ = env.reset(seed=1000 + ep)
         data = env.unwrapped.data
         x0, ret, steps, heights = data.qpos[0], 0.0, 0, []
+        clamped = np.zeros(w.shape[0])
         while True:
             z = np.clip((obs - mean) / std, -clip, clip) if n["enabled"] else obs
             a = w @ z
+            clamped += np.abs(a) > 1.0
             obs, r, term, trunc, _ = env.step(a)
             ret, steps = ret + r, steps + 1
             heights.append(data.qpos[1])
             if term or trunc:
                 break
-        out.append((ret, steps, data.qpos[0] - x0, float(np.mean(heights)), float(np.abs(a).max())))
+        out.append((ret, steps, data.qpos[0] - x0, float(np.mean(heights)), float(np.abs(a).max()),
+                    clamped / steps))
     return out
 
 
@@ -53,9 +57,10 @@ def main():
     args = ap.parse_args()
     for p in args.policies:
         print(p)
-        for ret, steps, dx, h, amax in episodes(p, args.episodes):
+        for ret, steps, dx, h, amax, clamped in episodes(p, args.episodes):
+            shares = " ".join(f"{c:.2f}" for c in clamped)
             print(f"  return {ret:8.1f}  steps {steps:4d}  forward {dx:6.2f} m  "
-                  f"height {h:.3f}  max|a| {amax:.2f}")
+                  f"height {h:.3f}  max|a| {amax:.2f}  clamped {shares}")
 
 
 if __name__ == "__main__":
