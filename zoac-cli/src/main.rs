@@ -92,7 +92,8 @@ enum Command {
         #[arg(long)]
         title: Option<String>,
         /// The metrics.csv column to draw: eval_return, value_bias (the critic's bias, the
-        /// paper's Fig. 6), value_pi, train_return or critic_loss.
+        /// paper's Fig. 6), value_pi, train_return, critic_loss, grad_norm, theta_norm or
+        /// step_norm.
         #[arg(long, default_value = "eval_return")]
         metric: String,
         /// The shaded band: ci95 (95 % interval of the mean) or range (lowest to highest run;

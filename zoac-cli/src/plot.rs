@@ -239,7 +239,7 @@ pub fn band(label: String, curves: &[Vec<(f64, f64)>], spread: Spread) -> Band {
 }
 
 /// The `metrics.csv` columns `zoac plot --metric` draws, with their axis names.
-pub const METRICS: [(&str, &str); 5] = [
+pub const METRICS: [(&str, &str); 8] = [
     ("eval_return", "evaluation return"),
     (
         "value_bias",
@@ -248,6 +248,9 @@ pub const METRICS: [(&str, &str); 5] = [
     ("value_pi", "V^pi(s) (mean over evaluation states)"),
     ("train_return", "training return (perturbed policies)"),
     ("critic_loss", "critic loss"),
+    ("grad_norm", "|update direction| (before the optimizer)"),
+    ("theta_norm", "|theta|"),
+    ("step_norm", "|step| (after the optimizer)"),
 ];
 
 /// Whether a `zoac plot` argument is a CSV file (evaluation rows, as committed under

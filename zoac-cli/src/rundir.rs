@@ -113,7 +113,7 @@ pub fn check_resume_config(dir: &Path, cfg: &RunConfig) -> Result<()> {
 }
 
 /// The columns of `metrics.csv`.
-pub const METRICS_HEADER: &str = "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,steps_per_s,value_bias,value_pi";
+pub const METRICS_HEADER: &str = "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,steps_per_s,value_bias,value_pi,theta_norm,step_norm";
 
 /// The versions recorded in `summary.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -204,7 +204,7 @@ pub fn metrics_row(r: &IterReport) -> String {
         0.0
     };
     format!(
-        "{},{},{},{},{},{},{},{},{},{}\n",
+        "{},{},{},{},{},{},{},{},{},{},{},{}\n",
         r.iteration,
         r.env_steps,
         r.wall_time_s,
@@ -214,7 +214,9 @@ pub fn metrics_row(r: &IterReport) -> String {
         r.grad_norm,
         sps,
         opt(r.value_bias),
-        opt(r.value_pi)
+        opt(r.value_pi),
+        r.theta_norm,
+        r.step_norm
     )
 }
 
@@ -228,7 +230,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Keeps the header and the rows of iterations `<= iteration` (rows written after the last
 /// checkpoint, before a crash, are dropped so that a resumed run does not duplicate them).
-/// Creates the file with its header when missing.
+/// Creates the file with its header when missing. A file written by an older version, whose
+/// columns are the first ones of [`METRICS_HEADER`], gets the current header and its rows get
+/// empty cells for the columns added since, so that every row has every column.
 ///
 /// # Errors
 /// I/O failures.
@@ -238,6 +242,14 @@ pub fn truncate_metrics(path: &Path, iteration: u64) -> Result<()> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
         Err(e) => return Err(CliError::io(path)(e)),
     };
+    let columns = METRICS_HEADER.split(',').count();
+    let old = text.lines().next().unwrap_or(METRICS_HEADER);
+    let old_columns = old.split(',').count();
+    let pad = if old_columns < columns && METRICS_HEADER.starts_with(&format!("{old},")) {
+        columns - old_columns
+    } else {
+        0
+    };
     let mut out = String::with_capacity(text.len());
     out.push_str(METRICS_HEADER);
     out.push('\n');
@@ -245,6 +257,9 @@ pub fn truncate_metrics(path: &Path, iteration: u64) -> Result<()> {
         let it = line.split(',').next().and_then(|s| s.parse::<u64>().ok());
         if it.is_some_and(|i| i <= iteration) {
             out.push_str(line);
+            if line.split(',').count() == old_columns {
+                (0..pad).for_each(|_| out.push(','));
+            }
             out.push('\n');
         }
     }
@@ -464,6 +479,42 @@ mod tests {
         let t = std::fs::read_to_string(&p).unwrap();
         assert_eq!(t.lines().count(), 3);
         assert!(!t.contains("\n3,"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn truncation_gives_an_older_files_rows_the_new_columns() {
+        let dir = std::env::temp_dir().join(format!("zoac-cli-trunc-old-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(METRICS);
+        // The header of the fifth to thirty-seventh sessions: no theta_norm, step_norm.
+        let old = "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,\
+                   grad_norm,steps_per_s,value_bias,value_pi";
+        std::fs::write(
+            &p,
+            format!(
+                "{old}\n1,10,0.1,5,,,0.5,1,,\n2,20,0.2,6,7,0.3,0.4,1,1.5,2.5\n3,30,0.3,,,,0,1,,\n"
+            ),
+        )
+        .unwrap();
+        truncate_metrics(&p, 2).unwrap();
+        let t = std::fs::read_to_string(&p).unwrap();
+        let columns = METRICS_HEADER.split(',').count();
+        assert_eq!(columns, 12);
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines[0], METRICS_HEADER);
+        assert_eq!(lines[1], "1,10,0.1,5,,,0.5,1,,,,");
+        assert_eq!(lines[2], "2,20,0.2,6,7,0.3,0.4,1,1.5,2.5,,");
+        assert_eq!(lines.len(), 3);
+        assert!(lines.iter().all(|l| l.split(',').count() == columns));
+        // A current file is kept as it is.
+        let row = "1,10,0.1,5,,,0.5,1,,,0.25,0.01";
+        std::fs::write(&p, format!("{METRICS_HEADER}\n{row}\n")).unwrap();
+        truncate_metrics(&p, 2).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&p).unwrap(),
+            format!("{METRICS_HEADER}\n{row}\n")
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 }

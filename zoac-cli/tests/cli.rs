@@ -157,12 +157,23 @@ fn quick_train_writes_the_whole_run_directory() {
     assert_eq!(
         lines.next().unwrap(),
         "iteration,env_steps,wall_time_s,train_return,eval_return,critic_loss,grad_norm,steps_per_s,\
-         value_bias,value_pi"
+         value_bias,value_pi,theta_norm,step_norm"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 5, "6400 steps at 1280 per iteration");
+    let mut prev_norm: Option<f64> = None;
     for (i, r) in rows.iter().enumerate() {
-        assert_eq!(r.len(), 10);
+        assert_eq!(r.len(), 12);
+        // ‖θ‖ and the step's length: every iteration steps, and ‖θ‖ moves by at most the step.
+        let (norm, step): (f64, f64) = (r[10].parse().unwrap(), r[11].parse().unwrap());
+        assert!(
+            norm.is_finite() && step > 0.0 && step.is_finite(),
+            "row {i}: {r:?}"
+        );
+        if let Some(p) = prev_norm {
+            assert!((norm - p).abs() <= step + 1e-12, "row {i}: {r:?}");
+        }
+        prev_norm = Some(norm);
         assert_eq!(r[0], (i + 1).to_string());
         assert_eq!(r[1], (1280 * (i + 1)).to_string());
         // Evaluated every 2 iterations, empty otherwise.

@@ -157,6 +157,14 @@ pub struct IterReport {
     pub critic_loss: Option<f64>,
     /// Euclidean norm of the actor's update direction (before the optimizer).
     pub grad_norm: f64,
+    /// Euclidean norm of the parameters `θ` after this iteration's step.
+    #[serde(default)]
+    pub theta_norm: f64,
+    /// Euclidean norm of the step this iteration applied to `θ` (after the optimizer: with
+    /// Adam about `lr·√d` while the direction holds, less when it flips from one iteration to
+    /// the next). 0 when no step was applied (the first iteration with `delayed_actor_step`).
+    #[serde(default)]
+    pub step_norm: f64,
     /// Wall time since the run started (including earlier sessions when resumed), seconds.
     pub wall_time_s: f64,
     /// Wall time of this iteration, seconds.
@@ -670,6 +678,8 @@ pub struct Trainer<F: EnvFactory, P: Policy + Clone, C: Critic = MlpCritic> {
     ranks: Vec<f64>,
     grad: Vec<f64>,
     step_dir: Vec<f64>,
+    /// `θ` at the start of the iteration (for [`IterReport::step_norm`]).
+    theta_before: Vec<f64>,
     fit_obs: Vec<f64>,
     fit_targets: Vec<f64>,
     /// Scratch: every worker's stored observations, and their critic values, in worker order
@@ -852,6 +862,7 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             ranks: Vec::new(),
             grad: vec![0.0; d],
             step_dir: vec![0.0; d],
+            theta_before: vec![0.0; d],
             fit_obs: Vec::new(),
             fit_targets: Vec::new(),
             value_obs: Vec::new(),
@@ -1533,12 +1544,23 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
         self.comm_time_s = 0.0;
         // The settings, shared rather than copied (the critic's layer list would allocate).
         let algorithm = Arc::clone(&self.algorithm);
+        // No allocation after the first iteration: `theta_before` keeps θ's length.
+        self.theta_before.clear();
+        self.theta_before.extend_from_slice(&self.theta);
         let (grad_norm, critic_loss) = match &*algorithm {
             Algorithm::Zoac(z) => self.iterate_zoac(z)?,
             Algorithm::Es(e) => (self.iterate_es(e)?, None),
             Algorithm::Ars(a) => (self.iterate_ars(a)?, None),
         };
         check_finite("parameters", &self.theta)?;
+        let theta_norm = self.theta.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let step_norm = self
+            .theta
+            .iter()
+            .zip(&self.theta_before)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
         // Observation statistics: merged in worker order, frozen for the next iteration.
         let mut iter_steps = 0u64;
         let mut completed = 0usize;
@@ -1624,6 +1646,8 @@ impl<F: EnvFactory, P: Policy + Clone, C: Critic + Clone + Serialize + Deseriali
             value_pi: bias.map(|b| b.mean_value_pi),
             critic_loss,
             grad_norm,
+            theta_norm,
+            step_norm,
             wall_time_s: self.wall_time_s(),
             iter_time_s: t0.elapsed().as_secs_f64(),
             comm_bytes: self.comm_bytes,

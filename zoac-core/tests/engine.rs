@@ -1448,3 +1448,49 @@ fn critic_loss_is_the_fit_on_the_previous_iterations_data() {
     assert_eq!(before[1], after[1]);
     assert_ne!(before[2], after[2]);
 }
+
+/// `theta_norm` and `step_norm` are the lengths of θ after the iteration and of what the
+/// iteration changed in it, for ZOAC, ES and a resumed run alike; with the actor's step one
+/// iteration late the first iteration applies none.
+#[test]
+fn theta_and_step_norms_measure_theta() {
+    let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
+    let cases = [
+        ("zoac", zoac_config(3)),
+        ("delayed", delayed(zoac_config(3))),
+        ("es", es_config(3, 0.0)),
+    ];
+    for (what, c) in cases {
+        let mut t = Trainer::new(c, factory(), lin()).unwrap();
+        for i in 0..4 {
+            let before = t.theta().to_vec();
+            let r = t.iterate().unwrap();
+            let after = t.theta();
+            let step = norm(&mut after.iter().zip(&before).map(|(a, b)| a - b));
+            let length = norm(&mut after.iter().copied());
+            let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * y.max(1e-300);
+            assert!(
+                close(r.step_norm, step),
+                "{what} {i}: {} vs {step}",
+                r.step_norm
+            );
+            assert!(
+                close(r.theta_norm, length),
+                "{what} {i}: {} vs {length}",
+                r.theta_norm
+            );
+            if what == "delayed" && i == 0 {
+                assert_eq!(r.step_norm, 0.0, "{what}: no step before the first fit");
+            } else {
+                assert!(r.step_norm > 0.0, "{what} {i}");
+            }
+        }
+        // A resumed trainer measures its first step from the checkpoint's θ.
+        let ckpt = t.checkpoint().unwrap();
+        let before = t.theta().to_vec();
+        let mut resumed = Trainer::resume(ckpt, factory(), lin()).unwrap();
+        let r = resumed.iterate().unwrap();
+        let step = norm(&mut resumed.theta().iter().zip(&before).map(|(a, b)| a - b));
+        assert!((r.step_norm - step).abs() <= 1e-12 * step, "{what} resumed");
+    }
+}

@@ -25,7 +25,7 @@ use bandit::{Bandit, D, Direct, TARGET, bandit_config, norm, one_iteration};
 
 use zoac_core::mlp_critic::MlpCriticConfig;
 use zoac_core::optim::AdamConfig;
-use zoac_core::{Algorithm, ArsConfig, EsConfig, Shaping, ZoacConfig};
+use zoac_core::{Algorithm, ArsConfig, EsConfig, IterReport, Shaping, ZoacConfig};
 
 /// ∇r at θ = 0.
 fn grad_r() -> [f64; D] {
@@ -33,9 +33,14 @@ fn grad_r() -> [f64; D] {
 }
 
 /// `|ĝ|` is `|g|` within sampling error, and Adam's first step is `lr · sign(g)`: uphill, by
-/// `lr`, on every coordinate.
-fn check_adam_step(what: &str, dtheta: &[f64], grad_norm: f64, g: &[f64], lr: f64) {
-    let ratio = grad_norm / norm(g);
+/// `lr`, on every coordinate, so the reported step is `lr √D` long, as is θ (from 0).
+fn check_adam_step(what: &str, dtheta: &[f64], r: &IterReport, g: &[f64], lr: f64) {
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-6 * y;
+    let want = lr * (D as f64).sqrt();
+    for (name, x) in [("step_norm", r.step_norm), ("theta_norm", r.theta_norm)] {
+        assert!(close(x, want), "{what}: {name} {x}, want {want}");
+    }
+    let ratio = r.grad_norm / norm(g);
     assert!((0.8..1.2).contains(&ratio), "{what}: |ĝ| / |g| = {ratio}");
     for (i, (&d, &gi)) in dtheta.iter().zip(g).enumerate() {
         assert!(
@@ -62,7 +67,7 @@ fn es_estimates_the_gradient_of_the_return() {
     }));
     let (dtheta, r) = one_iteration(config, [0.0; D], len);
     let g = grad_r().map(|x| x * len as f64);
-    check_adam_step("ES", &dtheta, r.grad_norm, &g, lr);
+    check_adam_step("ES", &dtheta, &r, &g, lr);
     assert_eq!(r.iter_steps, 2 * 512 * len as u64);
 }
 
@@ -96,7 +101,7 @@ fn zoac_estimates_the_segment_advantage_gradient() {
         // Episodes outlast the iteration (512 segments of 5 steps), so no segment is cut.
         let (dtheta, r) = one_iteration(config, [0.0; D], 10_000);
         let what = format!("ZOAC, critic {use_critic}");
-        check_adam_step(&what, &dtheta, r.grad_norm, &g, lr);
+        check_adam_step(&what, &dtheta, &r, &g, lr);
         assert_eq!(r.iter_steps, 2 * 512 * n as u64, "{what}");
     }
 }
@@ -119,6 +124,8 @@ fn ars_steps_along_the_gradient() {
     let ratio = norm(&dtheta) / (2.0 * alpha);
     assert!((0.8..1.2).contains(&ratio), "|Δθ| / 2α = {ratio}");
     assert!((r.grad_norm - norm(&dtheta)).abs() < 1e-12);
+    assert!((r.step_norm - norm(&dtheta)).abs() < 1e-15);
+    assert!((r.theta_norm - norm(&dtheta)).abs() < 1e-15, "from θ = 0");
 }
 
 /// The theory module's estimator refuses segment lengths it cannot run: longer than the
