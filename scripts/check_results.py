@@ -8,7 +8,9 @@ Recomputes, from the files committed under docs/results/, and compares with the 
   docs/results/table1/<method>-<task>-seed<k>.csv, each seed's best evaluation within the task's
   step budget (the rule of scripts/summarize_table1.py), as "mean ± std (k seeds)";
 - the "At a glance" table: its ZOAC (linear) rows quote Table 1's cells of the first three tasks
-  ("mean ± std (seeds 0–4)");
+  ("mean ± std (seeds 0–4)"); and the Hopper table below it: each setting's mean best
+  evaluation over seeds 0-4, 0-19, 0-29, 0-39 and 0-59 ("not run" where a seed has no rows) and the
+  seeds whose best stays below 2000;
 - Table 1's variant rows (Hopper): seeds 0-4 and all seeds of
   docs/results/variants/<stem>-seed<k>.csv for each stem in VARIANTS;
 - the held-out seeds' table (seeds 5-9 and 10-14, section "Seeds 5–9: held out"): each cell from
@@ -281,6 +283,31 @@ def check_readme(readme, root, errors):
                               f"the CSVs give {want!r}")
 
 
+GLANCE_HOPPER = "| Hopper-v5, ZOAC (linear) | seeds 0–4 | seeds 0–19 | seeds 0–29 | seeds 0–39 | seeds 0–59 | seeds below 2000 |"
+# Its rows: label, key in hopper_settings.
+GLANCE_ROWS = [("the default (Table 3's settings)", "default"), ("n = 8, N = 10", "n8N10H16"),
+               ("advantages after the fit", "aaf"), ("both (n = 8, N = 10, advantages after the fit)", "n8N10H16-aaf"),
+               ("both, step one iteration late", "n8N10H16-aafd"), ("the default, std floor 0.05", "minstd005"),
+               ("both, std floor 0.05", "n8N10H16-aaf-minstd005"), ("n = 8, N = 10, std floor 0.05", "n8N10H16-minstd005")]
+
+
+def glance_hopper_rows(root):
+    """The cells of the At a glance Hopper table, by row label."""
+    want = {}
+    for label, key in GLANCE_ROWS:
+        cells = []
+        for n in (5, 20, 30, 40, 60):
+            files = dict(hopper_settings(root, range(n)))[key]
+            ok = len(files) == n and all(map(os.path.exists, files))
+            cells.append(f"{statistics.mean(bests(files, BUDGET['hopper'])):.2f}" if ok else "not run")
+        files = [f for f in dict(hopper_settings(root, range(60)))[key] if os.path.exists(f)]
+        vals = dict(zip(map(seed_of, files), bests(files, BUDGET["hopper"])))
+        lost = [k for k in sorted(vals) if vals[k] < 2000]
+        cells.append(f"{len(lost)} of {len(vals)}" + (f" ({', '.join(map(str, lost))})" if lost else ""))
+        want[label] = cells
+    return want
+
+
 def one(x):
     return f"{x:.1f}"
 
@@ -418,6 +445,7 @@ def main():
     check_figures(lines, root, errors)
     check_robustness(lines, root, errors)
     check_gait_counts(lines, root, errors)
+    check_cells(lines, GLANCE_HOPPER, glance_hopper_rows(root), "At a glance, Hopper table", errors)
     readme = os.path.join(os.path.dirname(os.path.abspath(md)), "..", "README.md")
     if os.path.exists(readme):
         check_readme(readme, root, errors)
