@@ -284,17 +284,17 @@ def check_readme(readme, root, errors):
 
 
 GLANCE_HOPPER = "| Hopper-v5, ZOAC (linear) | seeds 0–4 | seeds 0–19 | seeds 0–29 | seeds 0–39 | seeds 0–59 | seeds below 2000 |"
-# Its rows: label, key in hopper_settings.
-GLANCE_ROWS = [("the default (Table 3's settings)", "default"), ("n = 8, N = 10", "n8N10H16"),
-               ("advantages after the fit", "aaf"), ("both (n = 8, N = 10, advantages after the fit)", "n8N10H16-aaf"),
-               ("both, step one iteration late", "n8N10H16-aafd"), ("the default, std floor 0.05", "minstd005"),
-               ("both, std floor 0.05", "n8N10H16-aaf-minstd005"), ("n = 8, N = 10, std floor 0.05", "n8N10H16-minstd005")]
+# hopper_settings' keys, as the At a glance Hopper table and scripts/gait_counts.py name them.
+HOPPER_LABELS = {"default": "the default (Table 3)", "n8N10H16": "n = 8, N = 10", "aaf": "advantages after the fit",
+                 "n8N10H16-aaf": "both", "n8N10H16-aafd": "both, step one iteration late",
+                 "minstd005": "the default, std floor 0.05", "n8N10H16-aaf-minstd005": "both, std floor 0.05",
+                 "n8N10H16-minstd005": "n = 8, N = 10, std floor 0.05"}
 
 
 def glance_hopper_rows(root):
     """The cells of the At a glance Hopper table, by row label."""
     want = {}
-    for label, key in GLANCE_ROWS:
+    for key, label in HOPPER_LABELS.items():
         cells = []
         for n in (5, 20, 30, 40, 60):
             files = dict(hopper_settings(root, range(n)))[key]

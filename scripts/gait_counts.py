@@ -17,27 +17,14 @@ import statistics
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from check_results import hopper_settings, seed_of  # noqa: E402
-from summarize_runs import csv_best  # noqa: E402
+from check_results import HOPPER_LABELS, hopper_settings, seed_of  # noqa: E402
 
 
-def first_above(path, bar, limit):
-    """Env steps of the first evaluation above `bar` within `limit` steps, or None."""
+def evaluations(path, limit):
+    """(env steps, evaluation return) of a committed evaluation CSV's rows within `limit` steps."""
     with open(path) as f:
-        for row in csv.DictReader(f):
-            s = int(row["env_steps"])
-            if s > limit:
-                return None
-            if float(row["eval_return"]) > bar:
-                return s
-    return None
-
-
-# hopper_settings' keys, as the table names them.
-LABELS = {"default": "the default (Table 3)", "n8N10H16": "n = 8, N = 10", "aaf": "advantages after the fit",
-          "n8N10H16-aaf": "both", "n8N10H16-aafd": "both, step one iteration late",
-          "minstd005": "the default, std floor 0.05", "n8N10H16-aaf-minstd005": "both, std floor 0.05",
-          "n8N10H16-minstd005": "n = 8, N = 10, std floor 0.05"}
+        return [(int(r["env_steps"]), float(r["eval_return"])) for r in csv.DictReader(f)
+                if r["eval_return"] and int(r["env_steps"]) <= limit]
 
 
 def table(root, seeds, steps=2_000_000):
@@ -47,13 +34,14 @@ def table(root, seeds, steps=2_000_000):
     for key, files in hopper_settings(root, range(seeds)):
         if len(files) < seeds or not all(os.path.isfile(f) for f in files):
             continue
-        best = {seed_of(f): csv_best(f, steps) for f in files}
+        evals = {seed_of(f): evaluations(f, steps) for f in files}
+        best = {k: max(r for _, r in e) for k, e in evals.items()}
         low = sorted(k for k, b in best.items() if b < 1100)
         mid = sorted(k for k, b in best.items() if b < 2000)
-        t = [first_above(f, 1500, steps) for f in files]
-        t = [x for x in t if x is not None]
+        # The first evaluation above 1500 of each run that has one.
+        t = [next(s for s, r in e if r > 1500) for e in evals.values() if any(r > 1500 for _, r in e)]
         span = f"{statistics.median(t) / 1000:.0f}, {min(t) / 1000:.0f}–{max(t) / 1000:.0f}" if t else "none"
-        lines.append(f"| {LABELS[key]} | {listed(low)} | {listed(mid)} | {span} |")
+        lines.append(f"| {HOPPER_LABELS[key]} | {listed(low)} | {listed(mid)} | {span} |")
     return lines
 
 
