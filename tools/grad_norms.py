@@ -31,39 +31,45 @@ import sys
 WINDOWS = ((0, 50), (50, 200), (200, 600), (600, None))
 
 
+def load(d):
+    """(the config's algorithm settings, the length d of theta, metrics.csv's rows, the best
+    evaluation in them) of run directory `d`."""
+    with open(os.path.join(d, "checkpoint.json")) as f:
+        ckpt = json.load(f)
+    with open(os.path.join(d, "metrics.csv")) as f:
+        rows = list(csv.DictReader(f))
+    best = max(float(r["eval_return"]) for r in rows if r["eval_return"])
+    return ckpt["config"]["algorithm"], len(ckpt["theta"]), rows, best
+
+
+def windows(xs, digits):
+    return [f"{sum(xs[a:b]) / len(xs[a:b]):.{digits}f}" for a, b in WINDOWS]
+
+
+def line(d, best, noise, cells):
+    return f"| {os.path.basename(d.rstrip('/'))} | {best:.1f} | {noise} | " + " | ".join(cells) + " |"
+
+
 def steps(dirs):
     print("| run | best evaluation | noise | 1–50 | 51–200 | 201–600 | 601– | \\|θ\\| at 50 | 200 | 600 | end |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for d in dirs:
-        with open(os.path.join(d, "checkpoint.json")) as f:
-            ckpt = json.load(f)
-        adam = ckpt["config"]["algorithm"]["actor"]
-        full = adam["lr"] * math.sqrt(len(ckpt["theta"]))
-        noise = math.sqrt((1 - adam["beta1"]) / (1 + adam["beta1"]))
-        with open(os.path.join(d, "metrics.csv")) as f:
-            rows = list(csv.DictReader(f))
+        z, dim, rows, best = load(d)
+        full = z["actor"]["lr"] * math.sqrt(dim)
+        noise = math.sqrt((1 - z["actor"]["beta1"]) / (1 + z["actor"]["beta1"]))
         step = [float(r["step_norm"]) / full for r in rows]
         theta = [float(r["theta_norm"]) for r in rows]
-        best = max(float(r["eval_return"]) for r in rows if r["eval_return"])
-        cells = [f"{sum(step[a:b]) / len(step[a:b]):.3f}" for a, b in WINDOWS]
         ends = [f"{theta[min(b, len(theta)) - 1]:.2f}" for b in (50, 200, 600, len(theta))]
-        print(f"| {os.path.basename(d.rstrip('/'))} | {best:.1f} | {noise:.3f} | " + " | ".join(cells + ends) + " |")
+        print(line(d, best, f"{noise:.3f}", windows(step, 3) + ends))
 
 
 def main(dirs):
     print("| run | best evaluation | noise | 1–50 | 51–200 | 201–600 | 601– |")
     print("|---|---:|---:|---:|---:|---:|---:|")
     for d in dirs:
-        with open(os.path.join(d, "checkpoint.json")) as f:
-            ckpt = json.load(f)
-        z = ckpt["config"]["algorithm"]
-        noise = math.sqrt(len(ckpt["theta"]) / (z["workers"] * z["segments"] * z["sigma"] ** 2))
-        with open(os.path.join(d, "metrics.csv")) as f:
-            rows = list(csv.DictReader(f))
-        g = [float(r["grad_norm"]) for r in rows]
-        best = max(float(r["eval_return"]) for r in rows if r["eval_return"])
-        cells = [f"{sum(g[a:b]) / len(g[a:b]):.2f}" for a, b in WINDOWS]
-        print(f"| {os.path.basename(d.rstrip('/'))} | {best:.1f} | {noise:.2f} | " + " | ".join(cells) + " |")
+        z, dim, rows, best = load(d)
+        noise = math.sqrt(dim / (z["workers"] * z["segments"] * z["sigma"] ** 2))
+        print(line(d, best, f"{noise:.2f}", windows([float(r["grad_norm"]) for r in rows], 2)))
 
 
 if __name__ == "__main__":
