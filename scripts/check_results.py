@@ -267,18 +267,15 @@ def check_readme(readme, root, errors):
     over seeds 0-4, 0-19 and 0-29 ("not run" where a seed has no rows), from the same rows as
     the seed-subset table (bold marks ignored)."""
     rows = table_after(open(readme, encoding="utf-8").read().splitlines(), README_HOPPER, "README")
+    hopper = hopper_bests(root)
     if len(rows) != len(README_ROWS):
         errors.append(f"README, Hopper table: {len(rows)} rows, the check knows {len(README_ROWS)}")
     for (start, key), row in zip(README_ROWS, rows):
         if not row[0].startswith(start):
             errors.append(f"README, Hopper table: the row {row[0]!r} is not the expected {start!r}…")
             continue
-        for col, seeds in ((1, range(5)), (2, range(20)), (3, range(30))):
-            files = dict(hopper_settings(root, seeds))[key]
-            if len(files) == len(seeds) and all(map(os.path.exists, files)):
-                want = f"{statistics.mean(bests(files, BUDGET['hopper'])):.2f}"
-            else:
-                want = "not run"
+        for col, n in ((1, 5), (2, 20), (3, 30)):
+            want = mean_over(hopper[key], n)
             got = row[col].replace("**", "")
             if got != want:
                 errors.append(f"README, Hopper table, {row[0]!r}, column {col + 1}: the README says {got!r}, "
@@ -293,20 +290,30 @@ HOPPER_LABELS = {"default": "the default (Table 3)", "n8N10H16": "n = 8, N = 10"
                  "n8N10H16-minstd005": "n = 8, N = 10, std floor 0.05"}
 
 
+def hopper_bests(root):
+    """Each Hopper setting's best evaluation within the budget by seed, over the committed rows
+    of seeds 0-59 (hopper_settings' keys)."""
+    out = {}
+    for key, files in hopper_settings(root, range(60)):
+        files = [f for f in files if os.path.exists(f)]
+        out[key] = dict(zip(map(seed_of, files), bests(files, BUDGET["hopper"])))
+    return out
+
+
+def mean_over(vals, n):
+    """The mean of `vals` (seed -> best) over seeds 0..n-1 as a cell, "not run" if one is missing."""
+    if not all(k in vals for k in range(n)):
+        return "not run"
+    return f"{statistics.mean(vals[k] for k in range(n)):.2f}"
+
+
 def glance_hopper_rows(root):
     """The cells of the At a glance Hopper table, by row label."""
     want = {}
-    for key, label in HOPPER_LABELS.items():
-        cells = []
-        for n in (5, 20, 30, 40, 60):
-            files = dict(hopper_settings(root, range(n)))[key]
-            ok = len(files) == n and all(map(os.path.exists, files))
-            cells.append(f"{statistics.mean(bests(files, BUDGET['hopper'])):.2f}" if ok else "not run")
-        files = [f for f in dict(hopper_settings(root, range(60)))[key] if os.path.exists(f)]
-        vals = dict(zip(map(seed_of, files), bests(files, BUDGET["hopper"])))
+    for key, vals in hopper_bests(root).items():
         lost = [k for k in sorted(vals) if vals[k] < 2000]
-        cells.append(f"{len(lost)} of {len(vals)}" + (f" ({', '.join(map(str, lost))})" if lost else ""))
-        want[label] = cells
+        want[HOPPER_LABELS[key]] = [mean_over(vals, n) for n in (5, 20, 30, 40, 60)] + [
+            f"{len(lost)} of {len(vals)}" + (f" ({', '.join(map(str, lost))})" if lost else "")]
     return want
 
 
