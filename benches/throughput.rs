@@ -2,7 +2,8 @@
 //!
 //! `cargo bench --bench throughput [-- FILTER]` (FILTER: a substring of a case name,
 //! `hopper-linear`, `hopper-neural`, `halfcheetah-linear`; `hopper-linear` also matches
-//! `hopper-linear-l64`, the former minibatch count, `hopper-linear-n8N10`, the Hopper variant
+//! `hopper-linear-l64`, the former minibatch count, `hopper-linear-aaf`, the default with the
+//! actor's advantages after the critic's fit, `hopper-linear-n8N10`, the Hopper variant
 //! with n = 8, N = 10, `hopper-linear-n8N10-aaf`, the same with the actor's advantages
 //! after the critic's fit, whose fit cannot overlap the next rollouts, `-aaf-m1`, that with one
 //! critic epoch instead of three, and `-aafd`, that with the actor's step one iteration late,
@@ -1765,6 +1766,14 @@ fn main() -> BoxResult<()> {
     };
     let cases = [
         hopper.clone(),
+        // Table 3's values with the advantages after the fit
+        // (docs/results/variants/zoac-hopper-linear-advantages-after-fit.toml): the fit runs
+        // between the rollouts, as in the n = 8, N = 10 case below.
+        Case {
+            name: "hopper-linear-aaf",
+            advantages_after_fit: true,
+            ..hopper.clone()
+        },
         n8n10.clone(),
         // The same with the advantages after the fit
         // (docs/results/variants/zoac-hopper-linear-n8N10H16-aaf.toml).

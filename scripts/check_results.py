@@ -210,6 +210,8 @@ def check_seed_subsets(lines, root, errors):
             ("Hopper-v5, advantages after the fit (twenty-fifth session)", 3300, "hopper", hopper["aaf"]),
             ("Hopper-v5, advantages after the fit, seeds 20–29 added (thirty-eighth session)", 3300, "hopper",
              hopper30["aaf"]),
+            ("Hopper-v5, advantages after the fit, seeds 30–39 added (thirty-ninth session)", 3300, "hopper",
+             hopper40["aaf"]),
             ("Hopper-v5, n = 8, N = 10 and advantages after the fit (twenty-sixth session)", 3300, "hopper",
              hopper["n8N10H16-aaf"]),
             ("Hopper-v5, the same with the step one iteration late (twenty-ninth session)", 3300, "hopper",
