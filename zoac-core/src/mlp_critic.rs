@@ -509,6 +509,9 @@ struct Scratch<T> {
     perm: Vec<usize>,
     /// A weight gradient computed in blocks of rows (see `backward`), `max(fan_in · fan_out)`.
     row_blocks: Vec<T>,
+    /// A product's output computed in blocks of rows (the portable split of `W A` and `Wᵀ δ`,
+    /// see [`row_split`]), `max(fan_out) × cap`.
+    split_rows: Vec<T>,
     /// `Wᵀ` of every hidden layer but the first, at the offset of its `W` (same layout as the
     /// parameters; other entries unused), so that `Wᵀ δ` reads a column-major operand in place.
     /// Filled before each minibatch's backward pass when the SIMD kernels run.
@@ -597,6 +600,7 @@ impl<T> Default for Scratch<T> {
             grad: Vec::new(),
             perm: Vec::new(),
             row_blocks: Vec::new(),
+            split_rows: Vec::new(),
             wt: Vec::new(),
             mats: Vec::new(),
             deltas: Vec::new(),
@@ -639,6 +643,7 @@ impl<T: CriticScalar> Scratch<T> {
             for d in &mut self.delta {
                 d.resize(width * cap, T::zero());
             }
+            self.split_rows.resize(width * cap, T::zero());
             self.targets.resize(cap, 0.0);
             self.cap = cap;
         }
@@ -1042,8 +1047,36 @@ fn column_sum<T: CriticScalar>(g: &mut [T], d: &[T], rows: usize, first: usize) 
     }
 }
 
+/// Whether a split pass computes the product `W A` (or `Wᵀ δ`) of a layer with `fo` outputs
+/// and `fi` inputs in blocks of rows instead of sample columns: without the SIMD kernels, where
+/// `matrixmultiply` copies the whole `W` for every product, and so for every part of a column
+/// split, when `W` is large enough for that copy to matter and its rows split.
+fn row_split<T: CriticScalar>(fo: usize, fi: usize, lanes: usize) -> bool {
+    lanes > 1
+        && !T::adam_fused_available()
+        && fi >= ROW_SPLIT_MIN_INPUTS
+        && split_block(fo, lanes) < fo
+}
+
+/// See [`row_split`].
+const ROW_SPLIT_MIN_INPUTS: usize = 64;
+
+/// Copies the row blocks of `tmp` (block `b`: rows `b·rb ..` of all `n` columns, column-major)
+/// into the column-major `rows × n` matrix `out`.
+fn scatter_rows<T: Copy>(out: &mut [T], tmp: &[T], rows: usize, n: usize, rb: usize) -> Result<()> {
+    for (b, part) in tmp.chunks(rb.max(1) * n).enumerate() {
+        let (i0, mi) = (b * rb, part.len() / n.max(1));
+        for (j, src) in part.chunks_exact(mi.max(1)).enumerate() {
+            sub_mut(out, j * rows + i0, mi)?.copy_from_slice(src);
+        }
+    }
+    Ok(())
+}
+
 /// Forward pass over the first `n` columns of `x`; fills the hidden activations and `out`.
-/// Split by columns over the current rayon pool.
+/// Split by columns over the current rayon pool, but for the layers [`row_split`] takes by rows
+/// of `W` (through `split_rows`, `max(fan_out) × n` at least; `None`: by columns always).
+#[allow(clippy::too_many_arguments)] // the layers, the weights and the batch's buffers
 fn forward<T: CriticScalar>(
     layers: &[Layer],
     params: &[T],
@@ -1052,6 +1085,7 @@ fn forward<T: CriticScalar>(
     out: &mut [T],
     n: usize,
     lanes: usize,
+    mut split_rows: Option<&mut [T]>,
 ) -> Result<()> {
     let Some((last, hidden)) = layers.split_last() else {
         return Err(scratch_error(1, 0));
@@ -1071,6 +1105,29 @@ fn forward<T: CriticScalar>(
         )?;
         let w = sub(params, layer.w, layer.w_len())?;
         let b = sub(params, layer.w + layer.w_len(), fo)?;
+        if let Some(tmp) = split_rows
+            .as_deref_mut()
+            .filter(|_| row_split::<T>(fo, fi, lanes))
+        {
+            // By rows of `W`: each part copies (packs) only its rows.
+            let rb = split_block(fo, lanes);
+            let tmp = sub_mut(tmp, 0, fo * n)?;
+            par_blocks(tmp, n, rb, |i0, part| {
+                let mi = part.len() / n.max(1);
+                let rows = Op {
+                    data: w.get(i0..).unwrap_or(&[]),
+                    rows: mi,
+                    cols: fi,
+                    rs: 1,
+                    cs: fo,
+                };
+                matmul(part, rows, Op::col_major(a_in, fi, n), None)?;
+                bias_tanh(part, sub(b, i0, mi)?);
+                Ok(())
+            })?;
+            scatter_rows(a_out, tmp, fo, n, rb)?;
+            continue;
+        }
         par_blocks(a_out, fo, cb, |c0, part| {
             let nb = part.len() / fo;
             matmul(
@@ -1103,8 +1160,8 @@ fn forward<T: CriticScalar>(
 
 /// Backward pass for the first `n` columns, given `∂loss/∂V` in `delta[0][..n]`: writes the
 /// full parameter gradient into `grad`. Overwrites both `delta` buffers. Split over the current
-/// rayon pool by output rows or columns; every gradient element is still summed over the
-/// samples in order.
+/// rayon pool by output rows or columns (`Wᵀ δ` by rows through `split_rows` where
+/// [`row_split`] says so); every gradient element is still summed over the samples in order.
 #[allow(clippy::too_many_arguments)] // the scratch buffers it fills, each borrowed separately
 fn backward<T: CriticScalar>(
     layers: &[Layer],
@@ -1114,6 +1171,7 @@ fn backward<T: CriticScalar>(
     delta: &mut [Vec<T>; 2],
     grad: &mut [T],
     row_blocks: &mut [T],
+    mut split_rows: Option<&mut [T]>,
     packs: &mut [Pack<T>],
     mut wt: Option<&mut [T]>,
     mut fused: Option<&mut FusedStep<'_, T>>,
@@ -1241,25 +1299,54 @@ fn backward<T: CriticScalar>(
                 Some(wt) => Op::col_major(sub(wt, layer.w, layer.w_len())?, fi, fo),
                 None => Op::col_major(sub(params, layer.w, layer.w_len())?, fo, fi).t(),
             };
-            par_blocks_packed(
-                sub_mut(d_next, 0, fi * n)?,
-                fi,
-                cb,
-                packs,
-                |c0, part, pack| {
-                    let nb = part.len() / fi;
-                    matmul(
-                        part,
-                        wt_op,
-                        Op::col_major(sub(d, c0 * fo, nb * fo)?, fo, nb),
-                        pack,
-                    )?;
-                    for (o, &a) in part.iter_mut().zip(sub(a_in, c0 * fi, nb * fi)?) {
-                        *o *= T::one() - a * a;
+            if wt.is_none()
+                && let Some(tmp) = split_rows
+                    .as_deref_mut()
+                    .filter(|_| row_split::<T>(fi, fo, lanes))
+            {
+                // By rows of `Wᵀ` (columns of `W`, contiguous): each part copies only those.
+                let w = sub(params, layer.w, layer.w_len())?;
+                let rb = split_block(fi, lanes);
+                let tmp = sub_mut(tmp, 0, fi * n)?;
+                par_blocks(tmp, n, rb, |i0, part| {
+                    let mi = part.len() / n.max(1);
+                    let rows = Op {
+                        data: w.get(i0 * fo..).unwrap_or(&[]),
+                        rows: mi,
+                        cols: fo,
+                        rs: fo,
+                        cs: 1,
+                    };
+                    matmul(part, rows, Op::col_major(d, fo, n), None)?;
+                    for (j, col) in part.chunks_exact_mut(mi.max(1)).enumerate() {
+                        for (o, &a) in col.iter_mut().zip(sub(a_in, j * fi + i0, mi)?) {
+                            *o *= T::one() - a * a;
+                        }
                     }
                     Ok(())
-                },
-            )?;
+                })?;
+                scatter_rows(sub_mut(d_next, 0, fi * n)?, tmp, fi, n, rb)?;
+            } else {
+                par_blocks_packed(
+                    sub_mut(d_next, 0, fi * n)?,
+                    fi,
+                    cb,
+                    packs,
+                    |c0, part, pack| {
+                        let nb = part.len() / fi;
+                        matmul(
+                            part,
+                            wt_op,
+                            Op::col_major(sub(d, c0 * fo, nb * fo)?, fo, nb),
+                            pack,
+                        )?;
+                        for (o, &a) in part.iter_mut().zip(sub(a_in, c0 * fi, nb * fi)?) {
+                            *o *= T::one() - a * a;
+                        }
+                        Ok(())
+                    },
+                )?;
+            }
         }
         if let (true, Some(f), Some(wt)) = (fuse, fused.as_deref_mut(), wt.as_deref_mut()) {
             let len = layer.w_len();
@@ -1876,6 +1963,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             targets: tb,
             grad,
             row_blocks,
+            split_rows,
             wt,
             mats,
             packs,
@@ -1883,7 +1971,16 @@ impl<T: CriticScalar> MlpCritic<T> {
         } = &mut self.scratch;
         load_batch(x, tb, obs, targets, idx, d)?;
         let ts = sub(tb, 0, n)?;
-        forward(&self.layers, &self.params, x, acts, out, n, lanes)?;
+        forward(
+            &self.layers,
+            &self.params,
+            x,
+            acts,
+            out,
+            n,
+            lanes,
+            Some(split_rows),
+        )?;
         let inv_n = 1.0 / n as f64;
         let mut loss = 0.0;
         let [d0, _] = &mut *delta;
@@ -1918,6 +2015,7 @@ impl<T: CriticScalar> MlpCritic<T> {
                 delta,
                 grad,
                 row_blocks,
+                Some(&mut split_rows[..]),
                 packs,
                 wt,
                 None,
@@ -1945,6 +2043,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             delta,
             grad,
             row_blocks,
+            Some(&mut split_rows[..]),
             packs,
             wt.as_deref_mut(),
             first.map(|_| &mut fused),
@@ -2187,7 +2286,7 @@ impl<T: CriticScalar> Critic for MlpCritic<T> {
                 for xi in xc.iter_mut().skip(d * n) {
                     *xi = T::zero();
                 }
-                forward(layers, params, x, acts, v, padded, lanes)?;
+                forward(layers, params, x, acts, v, padded, lanes, None)?;
                 for (k, (o, &vi)) in outc.iter_mut().zip(sub(v, 0, n)?).enumerate() {
                     let value = vi.as_f64();
                     if !value.is_finite() {

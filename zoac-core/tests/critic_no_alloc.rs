@@ -111,8 +111,9 @@ fn fit_and_values_do_not_allocate_after_warm_up() {
         check::<f32>(2, vec![], 3, (0, 0), 0, 0);
     });
     on_pool(2, || {
-        // Every product split in two: both forward products and Wᵀδ by samples, ∂W of the
-        // second layer by its 256 input columns, ∂W of the first (11 inputs) by its rows.
+        // Every product split in two: the first forward product by samples, the second and
+        // Wᵀδ by rows of W (without the kernel: each part copies only its half of W), ∂W of
+        // the second layer by its 256 input columns, ∂W of the first (11 inputs) by its rows.
         // With the kernel (the two-phase step), at 234 rows: ∂W of the second layer by the
         // fused kernel on each part's columns, Wᵀδ on each part's samples from the `Wᵀ` copy,
         // ∂W of the first layer, taken whole by one part, by the kernel (11 columns): nothing;
