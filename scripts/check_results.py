@@ -212,6 +212,8 @@ def check_seed_subsets(lines, root, errors):
              hopper30["aaf"]),
             ("Hopper-v5, advantages after the fit, seeds 30–39 added (thirty-ninth session)", 3300, "hopper",
              hopper40["aaf"]),
+            ("Hopper-v5, advantages after the fit, seeds 40–49 added (thirty-ninth session)", 3300, "hopper",
+             dict(hopper_settings(root, range(50)))["aaf"]),
             ("Hopper-v5, n = 8, N = 10 and advantages after the fit (twenty-sixth session)", 3300, "hopper",
              hopper["n8N10H16-aaf"]),
             ("Hopper-v5, the same with the step one iteration late (twenty-ninth session)", 3300, "hopper",
