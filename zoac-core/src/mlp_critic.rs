@@ -1061,6 +1061,22 @@ fn row_split<T: CriticScalar>(fo: usize, fi: usize, lanes: usize) -> bool {
 /// See [`row_split`].
 const ROW_SPLIT_MIN_INPUTS: usize = 64;
 
+/// Computes the column-major `rows × n` matrix `out` by blocks of its rows in parallel: `f(i0,
+/// block)` fills rows `i0 ..` of all `n` columns into `block` (column-major, a part of `tmp`),
+/// and the blocks are then copied into place.
+fn par_row_blocks<T: Copy + Send>(
+    out: &mut [T],
+    tmp: &mut [T],
+    (rows, n): (usize, usize),
+    lanes: usize,
+    f: impl Fn(usize, &mut [T]) -> Result<()> + Sync,
+) -> Result<()> {
+    let rb = split_block(rows, lanes);
+    let tmp = sub_mut(tmp, 0, rows * n)?;
+    par_blocks(tmp, n, rb, f)?;
+    scatter_rows(out, tmp, rows, n, rb)
+}
+
 /// Copies the row blocks of `tmp` (block `b`: rows `b·rb ..` of all `n` columns, column-major)
 /// into the column-major `rows × n` matrix `out`.
 fn scatter_rows<T: Copy>(out: &mut [T], tmp: &[T], rows: usize, n: usize, rb: usize) -> Result<()> {
@@ -1110,9 +1126,7 @@ fn forward<T: CriticScalar>(
             .filter(|_| row_split::<T>(fo, fi, lanes))
         {
             // By rows of `W`: each part copies (packs) only its rows.
-            let rb = split_block(fo, lanes);
-            let tmp = sub_mut(tmp, 0, fo * n)?;
-            par_blocks(tmp, n, rb, |i0, part| {
+            par_row_blocks(a_out, tmp, (fo, n), lanes, |i0, part| {
                 let mi = part.len() / n.max(1);
                 let rows = Op {
                     data: w.get(i0..).unwrap_or(&[]),
@@ -1125,7 +1139,6 @@ fn forward<T: CriticScalar>(
                 bias_tanh(part, sub(b, i0, mi)?);
                 Ok(())
             })?;
-            scatter_rows(a_out, tmp, fo, n, rb)?;
             continue;
         }
         par_blocks(a_out, fo, cb, |c0, part| {
@@ -1160,8 +1173,9 @@ fn forward<T: CriticScalar>(
 
 /// Backward pass for the first `n` columns, given `∂loss/∂V` in `delta[0][..n]`: writes the
 /// full parameter gradient into `grad`. Overwrites both `delta` buffers. Split over the current
-/// rayon pool by output rows or columns (`Wᵀ δ` by rows through `split_rows` where
-/// [`row_split`] says so); every gradient element is still summed over the samples in order.
+/// rayon pool by output rows or columns (`Wᵀ δ` by rows through `split_rows`, `max(fan_out) ×
+/// n` at least, where [`row_split`] says so); every gradient element is still summed over the
+/// samples in order.
 #[allow(clippy::too_many_arguments)] // the scratch buffers it fills, each borrowed separately
 fn backward<T: CriticScalar>(
     layers: &[Layer],
@@ -1171,7 +1185,7 @@ fn backward<T: CriticScalar>(
     delta: &mut [Vec<T>; 2],
     grad: &mut [T],
     row_blocks: &mut [T],
-    mut split_rows: Option<&mut [T]>,
+    split_rows: &mut [T],
     packs: &mut [Pack<T>],
     mut wt: Option<&mut [T]>,
     mut fused: Option<&mut FusedStep<'_, T>>,
@@ -1281,12 +1295,7 @@ fn backward<T: CriticScalar>(
                 };
                 matmul(part, rows, Op::col_major(a_in, fi, n).t(), pack)
             })?;
-            for (b, part) in blocks.chunks(rows_block * fi).enumerate() {
-                let (i0, mi) = (b * rows_block, part.len() / fi);
-                for (j, src) in part.chunks_exact(mi).enumerate() {
-                    sub_mut(gw, j * fo + i0, mi)?.copy_from_slice(src);
-                }
-            }
+            scatter_rows(gw, blocks, fo, fi, rows_block)?;
         }
         par_blocks(gb, 1, split_block(fo, lanes), |i0, part| {
             column_sum(part, d, fo, i0);
@@ -1299,16 +1308,11 @@ fn backward<T: CriticScalar>(
                 Some(wt) => Op::col_major(sub(wt, layer.w, layer.w_len())?, fi, fo),
                 None => Op::col_major(sub(params, layer.w, layer.w_len())?, fo, fi).t(),
             };
-            if wt.is_none()
-                && let Some(tmp) = split_rows
-                    .as_deref_mut()
-                    .filter(|_| row_split::<T>(fi, fo, lanes))
-            {
+            if wt.is_none() && row_split::<T>(fi, fo, lanes) {
                 // By rows of `Wᵀ` (columns of `W`, contiguous): each part copies only those.
                 let w = sub(params, layer.w, layer.w_len())?;
-                let rb = split_block(fi, lanes);
-                let tmp = sub_mut(tmp, 0, fi * n)?;
-                par_blocks(tmp, n, rb, |i0, part| {
+                let out = sub_mut(d_next, 0, fi * n)?;
+                par_row_blocks(out, split_rows, (fi, n), lanes, |i0, part| {
                     let mi = part.len() / n.max(1);
                     let rows = Op {
                         data: w.get(i0 * fo..).unwrap_or(&[]),
@@ -1325,7 +1329,6 @@ fn backward<T: CriticScalar>(
                     }
                     Ok(())
                 })?;
-                scatter_rows(sub_mut(d_next, 0, fi * n)?, tmp, fi, n, rb)?;
             } else {
                 par_blocks_packed(
                     sub_mut(d_next, 0, fi * n)?,
@@ -2015,7 +2018,7 @@ impl<T: CriticScalar> MlpCritic<T> {
                 delta,
                 grad,
                 row_blocks,
-                Some(&mut split_rows[..]),
+                split_rows,
                 packs,
                 wt,
                 None,
@@ -2043,7 +2046,7 @@ impl<T: CriticScalar> MlpCritic<T> {
             delta,
             grad,
             row_blocks,
-            Some(&mut split_rows[..]),
+            split_rows,
             packs,
             wt.as_deref_mut(),
             first.map(|_| &mut fused),
